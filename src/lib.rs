@@ -1,0 +1,17 @@
+//! # lacuna
+//!
+//! Finds the holes in raw range-scanner data and tells acquisition artifacts
+//! (occlusion shadows, dropouts: to be repaired) from genuine openings of the
+//! object (to be kept), after Sanchez, Branch and Atencio, "A Metric for Automatic
+//! Hole Characterization".
+//!
+//! Data flows one way: files -> [`view::RangeView`] -> triangulation ->
+//! holes -> features -> classes -> files.
+
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub mod characterize;
+pub mod classify;
+pub mod io;
+pub mod view;
