@@ -13,5 +13,9 @@
 
 pub mod characterize;
 pub mod classify;
+pub mod detect;
+pub mod holes;
 pub mod io;
+pub mod mesh;
+pub mod synth;
 pub mod view;

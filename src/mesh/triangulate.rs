@@ -1,0 +1,342 @@
+//! Triangulation of a range view in its 2D domain.
+//!
+//! Scattered and organized views are Delaunay-triangulated with spade's
+//! `bulk_load` (SPEC "Hole detection" step 1). Range meshes keep their own faces.
+//! Either way the result is a [`TriMesh`]: triangles over the view's point indices,
+//! counter-clockwise in the 2D domain, with edge adjacency.
+
+use std::collections::HashMap;
+
+use serde::{Deserialize, Serialize};
+use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+use thiserror::Error;
+
+use super::NONE;
+use super::projection::{ProjectionError, project};
+use crate::view::{Projection, RangeView};
+
+/// Triangulation parameters. `Default` gives the shipped values.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    /// The 2D domain (`--projection`). Default (`None`): `pixel` for EXR and
+    /// `range_grid` PLY, `perspective` for PLY points and meshes, `xy` for LAS.
+    pub projection: Option<Projection>,
+}
+
+/// A triangle mesh over a view's points in the view's 2D domain.
+///
+/// Invariants (checked by [`TriMesh::sanity_check`]): every triangle has three
+/// distinct valid point indices; `neighbors[t][e]` is the triangle across edge
+/// `e` of `t`, the edge from `triangles[t][e]` to `triangles[t][(e + 1) % 3]`, or
+/// [`NONE`]; adjacency is symmetric.
+#[derive(Debug, Clone)]
+pub struct TriMesh {
+    /// The domain the mesh lives in.
+    pub projection: Projection,
+    /// 2D position of every point of the view (NaN where it could not be projected).
+    pub positions: Vec<[f64; 2]>,
+    /// Triangles as point indices.
+    pub triangles: Vec<[u32; 3]>,
+    /// Triangle across each edge, or [`NONE`].
+    pub neighbors: Vec<[u32; 3]>,
+    /// Points merged into another with the same 2D position (Delaunay only).
+    pub duplicates: usize,
+    /// Points that could not be projected (behind the viewpoint).
+    pub unprojectable: usize,
+    /// Whether the triangles came from a range mesh (no removal, boundary edges
+    /// define the holes) rather than from Delaunay.
+    pub from_mesh: bool,
+    /// Mesh edges used by more than two faces or with inconsistent orientation;
+    /// treated as boundary.
+    pub nonmanifold_edges: usize,
+}
+
+/// Why a view cannot be triangulated.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum TriangulateError {
+    /// `--projection pixel` on a view without a pixel grid.
+    #[error("projection 'pixel' needs an organized view (EXR or range_grid PLY)")]
+    NotOrganized,
+    /// Fewer than 3 points could be projected.
+    #[error("only {projected} points can be projected ({unprojectable} behind the viewpoint)")]
+    TooFewProjected {
+        /// Points projected.
+        projected: usize,
+        /// Points behind the viewpoint.
+        unprojectable: usize,
+    },
+    /// All points lie on one line in the 2D domain.
+    #[error("all {points} valid points are collinear in the '{projection:?}' projection")]
+    Collinear {
+        /// Distinct points.
+        points: usize,
+        /// The projection used.
+        projection: Projection,
+    },
+    /// spade refused a coordinate (too large, too small, NaN).
+    #[error("triangulation failed: {0}")]
+    Spade(String),
+    /// A range mesh has no face left.
+    #[error("the mesh has no valid face")]
+    NoFaces,
+}
+
+/// A spade vertex that remembers its point index.
+#[derive(Debug, Clone, Copy)]
+struct Vertex {
+    position: Point2<f64>,
+    index: u32,
+}
+
+impl HasPosition for Vertex {
+    type Scalar = f64;
+    fn position(&self) -> Point2<f64> {
+        self.position
+    }
+}
+
+/// Triangulates `view` (or adopts its faces, for a range mesh).
+///
+/// ```
+/// use lacuna::view::{InputKind, ViewBuilder};
+/// let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0, 0.0, 0.0]);
+/// for (x, y) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+///     b.push([x, y, 5.0]);
+/// }
+/// let view = b.finish().unwrap();
+/// let mesh = lacuna::mesh::triangulate(&view, &Default::default()).unwrap();
+/// assert_eq!(mesh.triangles.len(), 2);
+/// mesh.sanity_check().unwrap();
+/// ```
+pub fn triangulate(view: &RangeView, params: &Params) -> Result<TriMesh, TriangulateError> {
+    let projection = params
+        .projection
+        .unwrap_or_else(|| view.kind.default_projection());
+    let projected = project(view, projection).map_err(|e| match e {
+        ProjectionError::NotOrganized => TriangulateError::NotOrganized,
+    })?;
+    let positions: Vec<[f64; 2]> = projected
+        .positions
+        .iter()
+        .map(|p| p.unwrap_or([f64::NAN, f64::NAN]))
+        .collect();
+    if let Some(faces) = &view.faces {
+        return from_faces(faces, positions, projection, projected.unprojectable);
+    }
+    let vertices: Vec<Vertex> = projected
+        .positions
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| {
+            p.map(|[x, y]| Vertex {
+                position: Point2::new(x, y),
+                index: i as u32,
+            })
+        })
+        .collect();
+    let projected_count = vertices.len();
+    if projected_count < 3 {
+        return Err(TriangulateError::TooFewProjected {
+            projected: projected_count,
+            unprojectable: projected.unprojectable,
+        });
+    }
+    let dt = DelaunayTriangulation::<Vertex>::bulk_load(vertices)
+        .map_err(|e| TriangulateError::Spade(format!("{e:?}")))?;
+    let duplicates = projected_count - dt.num_vertices();
+    if dt.num_inner_faces() == 0 {
+        return Err(TriangulateError::Collinear {
+            points: dt.num_vertices(),
+            projection,
+        });
+    }
+    let n = dt.num_inner_faces();
+    let mut triangles = vec![[0u32; 3]; n];
+    let mut neighbors = vec![[NONE; 3]; n];
+    for face in dt.inner_faces() {
+        // Inner faces are numbered 1..=n after a bulk load (0 is the outer face).
+        let t = face.fix().index() - 1;
+        let edges = face.adjacent_edges();
+        for e in 0..3 {
+            triangles[t][e] = edges[e].from().data().index;
+            neighbors[t][e] = edges[e]
+                .rev()
+                .face()
+                .as_inner()
+                .map_or(NONE, |g| (g.fix().index() - 1) as u32);
+        }
+    }
+    Ok(TriMesh {
+        projection,
+        positions,
+        triangles,
+        neighbors,
+        duplicates,
+        unprojectable: projected.unprojectable,
+        from_mesh: false,
+        nonmanifold_edges: 0,
+    })
+}
+
+fn from_faces(
+    faces: &[[u32; 3]],
+    positions: Vec<[f64; 2]>,
+    projection: Projection,
+    unprojectable: usize,
+) -> Result<TriMesh, TriangulateError> {
+    if faces.is_empty() {
+        return Err(TriangulateError::NoFaces);
+    }
+    // Directed edge -> (triangle, edge index), or NONE when used more than once.
+    let mut directed: HashMap<(u32, u32), (u32, u8)> = HashMap::with_capacity(faces.len() * 3);
+    let mut repeated = 0usize;
+    for (t, tri) in faces.iter().enumerate() {
+        for e in 0..3 {
+            let key = (tri[e], tri[(e + 1) % 3]);
+            if let Some(slot) = directed.get_mut(&key) {
+                if slot.0 != NONE {
+                    repeated += 1;
+                }
+                *slot = (NONE, 0);
+            } else {
+                directed.insert(key, (t as u32, e as u8));
+            }
+        }
+    }
+    let mut neighbors = vec![[NONE; 3]; faces.len()];
+    let mut nonmanifold = repeated;
+    for (t, tri) in faces.iter().enumerate() {
+        for e in 0..3 {
+            let (a, b) = (tri[e], tri[(e + 1) % 3]);
+            let mine = directed.get(&(a, b)).map_or(NONE, |s| s.0);
+            if mine == NONE {
+                continue;
+            }
+            match directed.get(&(b, a)) {
+                Some(&(u, _)) if u != NONE => neighbors[t][e] = u,
+                Some(_) => nonmanifold += 1,
+                None => {}
+            }
+        }
+    }
+    Ok(TriMesh {
+        projection,
+        positions,
+        triangles: faces.to_vec(),
+        neighbors,
+        duplicates: 0,
+        unprojectable,
+        from_mesh: true,
+        nonmanifold_edges: nonmanifold,
+    })
+}
+
+impl TriMesh {
+    /// The edge index `j` of triangle `t` that runs from `a` to `b`.
+    pub fn edge_index(&self, t: u32, a: u32, b: u32) -> Option<usize> {
+        let tri = self.triangles[t as usize];
+        (0..3).find(|&j| tri[j] == a && tri[(j + 1) % 3] == b)
+    }
+
+    /// Signed area of triangle `t` in the 2D domain (positive: counter-clockwise).
+    pub fn signed_area_2d(&self, t: u32) -> f64 {
+        let [a, b, c] = self.triangles[t as usize].map(|i| self.positions[i as usize]);
+        0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+    }
+
+    /// Checks the structural invariants; `Err` describes the first violation.
+    pub fn sanity_check(&self) -> Result<(), String> {
+        if self.neighbors.len() != self.triangles.len() {
+            return Err("neighbors and triangles differ in length".into());
+        }
+        let n_points = self.positions.len() as u32;
+        for (t, tri) in self.triangles.iter().enumerate() {
+            if tri.iter().any(|&i| i >= n_points) {
+                return Err(format!("triangle {t} uses a point out of range"));
+            }
+            if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+                return Err(format!("triangle {t} repeats a vertex"));
+            }
+            if !self.from_mesh && self.signed_area_2d(t as u32) <= 0.0 {
+                return Err(format!("triangle {t} is not counter-clockwise"));
+            }
+            for e in 0..3 {
+                let u = self.neighbors[t][e];
+                if u == NONE {
+                    continue;
+                }
+                let (a, b) = (tri[e], tri[(e + 1) % 3]);
+                match self.edge_index(u, b, a) {
+                    Some(j) if self.neighbors[u as usize][j] == t as u32 => {}
+                    _ => {
+                        return Err(format!(
+                            "adjacency of triangle {t} edge {e} is not symmetric"
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::view::{InputKind, ViewBuilder};
+
+    #[test]
+    fn duplicates_are_counted_and_collinear_is_an_error() {
+        let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0; 3]);
+        for p in [
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 1.0],
+            [2.0, 0.0, 1.0],
+            [2.0, 0.0, 1.0],
+        ] {
+            b.push(p);
+        }
+        let v = b.finish().unwrap();
+        let err = triangulate(&v, &Params::default()).unwrap_err();
+        assert!(
+            matches!(err, TriangulateError::Collinear { points: 3, .. }),
+            "{err:?}"
+        );
+
+        let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0; 3]);
+        for p in [
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 1.0],
+            [0.0, 1.0, 1.0],
+            [0.0, 1.0, 1.0],
+        ] {
+            b.push(p);
+        }
+        let m = triangulate(&b.finish().unwrap(), &Params::default()).unwrap();
+        assert_eq!(m.duplicates, 1);
+        assert_eq!(m.triangles.len(), 1);
+        m.sanity_check().unwrap();
+    }
+
+    #[test]
+    fn mesh_adjacency_is_built_from_shared_edges() {
+        let mut b = ViewBuilder::new(InputKind::PlyMesh, [0.0; 3]);
+        b.track_for_mesh();
+        for p in [
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 1.0],
+            [1.0, 1.0, 1.0],
+            [0.0, 1.0, 1.0],
+        ] {
+            b.push(p);
+        }
+        b.push_face(0, &[0, 1, 2, 3]).unwrap();
+        let m = triangulate(&b.finish().unwrap(), &Params::default()).unwrap();
+        assert!(m.from_mesh);
+        m.sanity_check().unwrap();
+        let shared: usize = m.neighbors.iter().flatten().filter(|&&u| u != NONE).count();
+        assert_eq!(shared, 2);
+    }
+}
