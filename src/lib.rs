@@ -13,9 +13,13 @@
 
 pub mod characterize;
 pub mod classify;
+pub mod config;
 pub mod detect;
 pub mod holes;
 pub mod io;
 pub mod mesh;
+pub mod outcome;
+pub mod pipeline;
+pub mod stages;
 pub mod synth;
 pub mod view;

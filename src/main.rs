@@ -1,1 +1,347 @@
-fn main() {}
+//! The `lacuna` command: parses arguments into a validated [`Config`] and a
+//! [`Job`], and calls the library. Nothing else lives here.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use lacuna::config::Config;
+use lacuna::holes::Outer;
+use lacuna::io::atomic::Target;
+use lacuna::io::{DepthKind, Input, SplitBy};
+use lacuna::pipeline::{Job, PlyOutput, run};
+use lacuna::view::Projection;
+
+#[derive(Parser)]
+#[command(
+    name = "lacuna",
+    version,
+    about = "Find the holes in range-scanner data and tell artifacts from openings"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Detect and classify the holes of range views (PLY, EXR, LAS/LAZ).
+    Detect(DetectArgs),
+}
+
+fn dflt(what: &str, value: impl std::fmt::Display) -> String {
+    format!("{what} [default: {value}]")
+}
+
+fn dflt_opt<T: std::fmt::Display>(what: &str, value: Option<T>) -> String {
+    match value {
+        Some(v) => dflt(what, v),
+        None => dflt(what, "off"),
+    }
+}
+
+fn defaults() -> Config {
+    Config::default()
+}
+
+#[derive(Args)]
+struct DetectArgs {
+    /// Input files: PLY (points, range_grid or mesh), EXR depth maps, LAS/LAZ; `-`
+    /// reads PLY from standard input.
+    #[arg(required = true, value_name = "INPUT")]
+    inputs: Vec<String>,
+
+    /// Annotated PLY output: a file, `-` for standard output, or a folder (for
+    /// several inputs, or when it exists as a folder) [default: no PLY].
+    #[arg(short, long, value_name = "OUT")]
+    output: Option<String>,
+
+    /// JSON report: a file or `-` for standard output [default: no report].
+    #[arg(long, value_name = "FILE|-")]
+    report: Option<String>,
+
+    /// JSON config file (as written by `calibrate --write-config`); flags given
+    /// on the command line override it.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+
+    /// Worker threads per parallel stage [default: the number of cores].
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+
+    /// Write the annotated PLY as ascii instead of binary little endian.
+    #[arg(long)]
+    ascii: bool,
+
+    /// Leave timings out of the report (null), so that reports of the same input
+    /// are byte-identical across runs.
+    #[arg(long)]
+    no_timings: bool,
+
+    // ---- reading ----
+    /// EXR depth channel [default: the first of Z, depth, Y, R that exists].
+    #[arg(long, help_heading = "Input")]
+    channel: Option<String>,
+
+    /// EXR part, by name or index [default: the first part with the channel].
+    #[arg(long, help_heading = "Input")]
+    part: Option<String>,
+
+    #[arg(long, value_name = "planar|radial", help_heading = "Input",
+          help = dflt("EXR depth convention: along the optical axis or along the ray", "planar"))]
+    depth: Option<String>,
+
+    /// EXR depths above this are invalid [default: none].
+    #[arg(long, value_name = "Z", help_heading = "Input")]
+    max_depth: Option<f64>,
+
+    #[arg(long, value_name = "DEG", help_heading = "Input",
+          help = dflt("horizontal field of view for default intrinsics, degrees", defaults().read.hfov))]
+    hfov: Option<f64>,
+
+    /// Focal length along u, pixels [default: (W/2)/tan(hfov/2)].
+    #[arg(long, help_heading = "Input")]
+    fx: Option<f64>,
+
+    /// Focal length along v, pixels [default: fx from hfov].
+    #[arg(long, help_heading = "Input")]
+    fy: Option<f64>,
+
+    /// Principal point column, pixels [default: (W-1)/2].
+    #[arg(long, help_heading = "Input")]
+    cx: Option<f64>,
+
+    /// Principal point row, pixels [default: (H-1)/2].
+    #[arg(long, help_heading = "Input")]
+    cy: Option<f64>,
+
+    /// LAS/LAZ: one view per file (`none`) or per point source id (`source`)
+    /// [default: none].
+    #[arg(long, value_name = "none|source", help_heading = "Input")]
+    split_by: Option<String>,
+
+    /// Sensor position X,Y,Z for point inputs [default: the origin; assumed far
+    /// along the mean surface normal for Stanford range grids].
+    #[arg(
+        long,
+        value_name = "X,Y,Z",
+        help_heading = "Input",
+        allow_hyphen_values = true
+    )]
+    viewpoint: Option<String>,
+
+    // ---- detection ----
+    /// Triangulation domain: pixel, perspective, spherical or xy [default: pixel
+    /// for EXR and range_grid PLY, perspective for PLY points and meshes, xy for
+    /// LAS].
+    #[arg(long, help_heading = "Detection")]
+    projection: Option<String>,
+
+    #[arg(long, help_heading = "Detection",
+          help = dflt("local spacing h(v) is the k-th shortest incident Delaunay edge", defaults().detect.long_edges.k))]
+    k: Option<usize>,
+
+    #[arg(long, help_heading = "Detection",
+          help = dflt("an edge longer than alpha * min(h(a), h(b)) in 2D spans a gap", defaults().detect.long_edges.alpha))]
+    alpha: Option<f64>,
+
+    #[arg(long, value_name = "FRACTION|off", help_heading = "Detection",
+          help = dflt_opt("a relative range difference above this marks a depth discontinuity", defaults().detect.long_edges.depth_jump))]
+    depth_jump: Option<String>,
+
+    #[arg(long, help_heading = "Detection",
+          help = dflt_opt("xy projection: an absolute height step above this marks a discontinuity", defaults().detect.long_edges.max_step))]
+    max_step: Option<f64>,
+
+    #[arg(long, help_heading = "Detection",
+          help = dflt_opt("an edge longer than this in 3D is too long", defaults().detect.long_edges.max_edge))]
+    max_edge: Option<f64>,
+
+    #[arg(long, help_heading = "Detection",
+          help = dflt("regions whose contour has fewer points are noise, only counted", defaults().detect.holes.min_contour))]
+    min_contour: Option<usize>,
+
+    /// Range meshes: `longest` takes the longest boundary loop of each connected
+    /// component as its border; `none` makes every loop a hole (complete models)
+    /// [default: longest].
+    #[arg(long, value_name = "longest|none", help_heading = "Detection")]
+    outer: Option<String>,
+}
+
+fn parse_viewpoint(s: &str) -> Result<[f64; 3]> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        bail!("--viewpoint takes X,Y,Z, got '{s}'");
+    }
+    let mut v = [0.0; 3];
+    for (slot, p) in v.iter_mut().zip(parts) {
+        *slot = p
+            .trim()
+            .parse()
+            .with_context(|| format!("--viewpoint: '{p}' is not a number"))?;
+    }
+    Ok(v)
+}
+
+fn build_config(a: &DetectArgs) -> Result<Config> {
+    let mut c = match &a.config {
+        Some(p) => Config::from_file(p)?,
+        None => Config::default(),
+    };
+    let r = &mut c.read;
+    if let Some(v) = &a.channel {
+        r.channel = Some(v.clone());
+    }
+    if let Some(v) = &a.part {
+        r.part = Some(v.clone());
+    }
+    if let Some(v) = &a.depth {
+        r.depth = match v.as_str() {
+            "planar" => DepthKind::Planar,
+            "radial" => DepthKind::Radial,
+            other => bail!("--depth takes planar or radial, got '{other}'"),
+        };
+    }
+    for (slot, v) in [
+        (&mut r.max_depth, a.max_depth),
+        (&mut r.fx, a.fx),
+        (&mut r.fy, a.fy),
+        (&mut r.cx, a.cx),
+        (&mut r.cy, a.cy),
+    ] {
+        if v.is_some() {
+            *slot = v;
+        }
+    }
+    if let Some(v) = a.hfov {
+        r.hfov = v;
+    }
+    if let Some(v) = &a.split_by {
+        r.split_by = match v.as_str() {
+            "none" => SplitBy::None,
+            "source" => SplitBy::Source,
+            other => bail!("--split-by takes none or source, got '{other}'"),
+        };
+    }
+    if let Some(v) = &a.viewpoint {
+        r.viewpoint = Some(parse_viewpoint(v)?);
+    }
+    let d = &mut c.detect;
+    if let Some(v) = &a.projection {
+        d.triangulate.projection = Some(v.parse::<Projection>().map_err(anyhow::Error::msg)?);
+    }
+    let le = &mut d.long_edges;
+    if let Some(v) = a.k {
+        le.k = v;
+    }
+    if let Some(v) = a.alpha {
+        le.alpha = v;
+    }
+    if let Some(v) = &a.depth_jump {
+        le.depth_jump = match v.as_str() {
+            "off" => None,
+            s => Some(
+                s.parse()
+                    .with_context(|| format!("--depth-jump: '{s}' is not a number or off"))?,
+            ),
+        };
+    }
+    if a.max_step.is_some() {
+        le.max_step = a.max_step;
+    }
+    if a.max_edge.is_some() {
+        le.max_edge = a.max_edge;
+    }
+    if let Some(v) = a.min_contour {
+        d.holes.min_contour = v;
+    }
+    if let Some(v) = &a.outer {
+        d.holes.outer = match v.as_str() {
+            "longest" => Outer::Longest,
+            "none" => Outer::None,
+            other => bail!("--outer takes longest or none, got '{other}'"),
+        };
+    }
+    c.validate()?;
+    Ok(c)
+}
+
+fn build_job(a: &DetectArgs) -> Result<Job> {
+    let config = build_config(a)?;
+    let inputs: Vec<Input> = a
+        .inputs
+        .iter()
+        .map(|s| {
+            if s == "-" {
+                Input::Stdin
+            } else {
+                Input::Path(PathBuf::from(s))
+            }
+        })
+        .collect();
+    if inputs.iter().filter(|i| **i == Input::Stdin).count() > 1 {
+        bail!("standard input (-) can be given once");
+    }
+    let ply = a.output.as_deref().map(|o| {
+        let p = PathBuf::from(o);
+        if o == "-" {
+            PlyOutput::Stdout
+        } else if inputs.len() > 1 || p.is_dir() || o.ends_with('/') {
+            PlyOutput::Dir(p)
+        } else {
+            PlyOutput::File(p)
+        }
+    });
+    let jobs = match a.jobs {
+        Some(0) => bail!("--jobs must be at least 1"),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    Ok(Job {
+        inputs,
+        ply,
+        report: a.report.as_deref().map(Target::parse),
+        config,
+        jobs,
+        ascii: a.ascii,
+        timings: !a.no_timings,
+    })
+}
+
+fn detect(a: &DetectArgs) -> Result<ExitCode> {
+    let job = build_job(a)?;
+    let mut log = |line: &str| eprintln!("{line}");
+    let summary = run(&job, &mut log)?;
+    if job.inputs.len() > 1 {
+        eprintln!(
+            "{} files ({} failed), {} views, {} holes: {} artifact, {} opening, {} unclassified",
+            summary.files,
+            summary.failed,
+            summary.views,
+            summary.holes,
+            summary.by_class[0],
+            summary.by_class[1],
+            summary.by_class[2]
+        );
+    }
+    Ok(if summary.failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Detect(a) => detect(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

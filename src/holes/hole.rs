@@ -28,6 +28,9 @@ pub struct Hole {
 /// One loop of the view's outer boundary (or of a missing region reaching it).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Border {
+    /// The loop's point indices, cyclic.
+    #[serde(skip)]
+    pub vertices: Vec<u32>,
     /// Points on the loop.
     pub points: usize,
     /// 3D length of the closed loop, scene units.

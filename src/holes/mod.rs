@@ -146,6 +146,7 @@ fn detect_delaunay(
                 borders.push(Border {
                     points: l.len(),
                     length: closed_length(&view.points, &l),
+                    vertices: l,
                 });
             }
         }
@@ -192,6 +193,7 @@ fn detect_mesh(view: &RangeView, mesh: &TriMesh, params: &Params) -> Detection {
             borders.push(Border {
                 points: l.len(),
                 length: lengths[i],
+                vertices: l,
             });
         } else if l.len() < params.min_contour {
             small_regions += 1;

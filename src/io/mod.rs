@@ -11,6 +11,10 @@ use thiserror::Error;
 
 use crate::view::{P3, RangeView, ViewError};
 
+pub mod annotated_ply;
+pub mod atomic;
+pub mod report;
+
 /// Where a reader takes its bytes from.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Input {

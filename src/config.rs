@@ -1,0 +1,161 @@
+//! Every parameter of a run in one place: the [`Config`] composes the `Params`
+//! struct of each stage (each with its documented `Default`). It is read from
+//! `--config FILE` (JSON), overridden by command-line flags, and written into the
+//! report's `params` so that a run can be reproduced.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::{characterize, classify, detect, io};
+
+/// All parameters of a run. `Default` gives the shipped values.
+///
+/// ```
+/// let c = lacuna::config::Config::default();
+/// assert_eq!(c.detect.long_edges.alpha, 3.0);
+/// c.validate().unwrap();
+/// let json = serde_json::to_string(&c).unwrap();
+/// let back: lacuna::config::Config = serde_json::from_str(&json).unwrap();
+/// assert_eq!(back, c);
+/// ```
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// Readers.
+    pub read: io::ReadParams,
+    /// Triangulation and hole detection.
+    pub detect: detect::Params,
+    /// Contour characterization.
+    pub characterize: characterize::Params,
+    /// Irregularity and class.
+    pub classify: classify::Params,
+}
+
+/// A parameter out of its range, or an unreadable config file.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// A value out of range.
+    #[error("invalid parameter {name} = {value}: {why}")]
+    Invalid {
+        /// Parameter name (as in the report's `params`).
+        name: &'static str,
+        /// The value given.
+        value: String,
+        /// The accepted range.
+        why: &'static str,
+    },
+    /// The config file could not be read or parsed.
+    #[error("{path}: {message}")]
+    File {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+fn check(
+    ok: bool,
+    name: &'static str,
+    value: impl ToString,
+    why: &'static str,
+) -> Result<(), ConfigError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid {
+            name,
+            value: value.to_string(),
+            why,
+        })
+    }
+}
+
+impl Config {
+    /// Reads a JSON config file (as written by `lacuna calibrate --write-config`);
+    /// missing fields take their defaults, unknown fields are an error.
+    pub fn from_file(path: &Path) -> Result<Config, ConfigError> {
+        let file_err = |message: String| ConfigError::File {
+            path: path.display().to_string(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| file_err(e.to_string()))?;
+        let config: Config = serde_json::from_str(&text).map_err(|e| file_err(e.to_string()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks every parameter's range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let r = &self.read;
+        check(
+            r.hfov > 0.0 && r.hfov < 180.0,
+            "read.hfov",
+            r.hfov,
+            "must be in (0, 180) degrees",
+        )?;
+        for (name, v) in [("read.fx", r.fx), ("read.fy", r.fy)] {
+            if let Some(v) = v {
+                check(
+                    v.is_finite() && v > 0.0,
+                    name,
+                    v,
+                    "must be a positive number of pixels",
+                )?;
+            }
+        }
+        for (name, v) in [("read.cx", r.cx), ("read.cy", r.cy)] {
+            if let Some(v) = v {
+                check(v.is_finite(), name, v, "must be finite")?;
+            }
+        }
+        if let Some(m) = r.max_depth {
+            check(m > 0.0, "read.max_depth", m, "must be positive")?;
+        }
+        if let Some(vp) = r.viewpoint {
+            check(
+                vp.iter().all(|c| c.is_finite()),
+                "read.viewpoint",
+                format!("{vp:?}"),
+                "must be finite",
+            )?;
+        }
+        let le = &self.detect.long_edges;
+        check(
+            (1..=crate::mesh::spacing::MAX_K).contains(&le.k),
+            "detect.long_edges.k",
+            le.k,
+            "must be between 1 and 8",
+        )?;
+        check(
+            le.alpha.is_finite() && le.alpha > 1.0,
+            "detect.long_edges.alpha",
+            le.alpha,
+            "must be a finite number > 1",
+        )?;
+        for (name, v) in [
+            ("detect.long_edges.depth_jump", le.depth_jump),
+            ("detect.long_edges.max_step", le.max_step),
+            ("detect.long_edges.max_edge", le.max_edge),
+        ] {
+            if let Some(v) = v {
+                check(
+                    v.is_finite() && v > 0.0,
+                    name,
+                    v,
+                    "must be a positive number",
+                )?;
+            }
+        }
+        check(
+            self.detect.holes.min_contour >= 3,
+            "detect.holes.min_contour",
+            self.detect.holes.min_contour,
+            "must be at least 3",
+        )?;
+        Ok(())
+    }
+}

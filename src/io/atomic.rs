@@ -1,0 +1,80 @@
+//! Output files appear whole or not at all: write to a temporary file in the
+//! target folder, then rename it over the target.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+/// Where an output goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Target {
+    /// A file, written atomically.
+    Path(PathBuf),
+    /// Standard output (`-`).
+    Stdout,
+}
+
+impl Target {
+    /// `-` is standard output, anything else a path.
+    pub fn parse(s: &str) -> Target {
+        if s == "-" {
+            Target::Stdout
+        } else {
+            Target::Path(PathBuf::from(s))
+        }
+    }
+}
+
+/// Why an output could not be written. Display names the file.
+#[derive(Debug, Error)]
+#[error("{path}: cannot write: {source}")]
+pub struct WriteError {
+    /// The output file (`-` for standard output).
+    pub path: String,
+    /// The underlying error.
+    pub source: std::io::Error,
+}
+
+/// Writes `bytes` to `target`: for a path, through a temporary file in the same
+/// folder renamed over the target, so a reader never sees a partial file.
+///
+/// ```
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("out.txt");
+/// let target = lacuna::io::atomic::Target::Path(path.clone());
+/// lacuna::io::atomic::write_atomic(&target, b"hello").unwrap();
+/// assert_eq!(std::fs::read(&path).unwrap(), b"hello");
+/// ```
+pub fn write_atomic(target: &Target, bytes: &[u8]) -> Result<(), WriteError> {
+    match target {
+        Target::Stdout => {
+            let mut out = std::io::stdout().lock();
+            out.write_all(bytes)
+                .and_then(|_| out.flush())
+                .map_err(|source| WriteError {
+                    path: "-".into(),
+                    source,
+                })
+        }
+        Target::Path(path) => write_file(path, bytes).map_err(|source| WriteError {
+            path: path.display().to_string(),
+            source,
+        }),
+    }
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".lacuna-")
+        .suffix(".tmp")
+        .tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}

@@ -1,0 +1,659 @@
+//! The streaming pipeline: the only module that knows threads and channels.
+//!
+//! ```text
+//! reader ──views──▶ detect ×jobs ──contours──▶ characterize ×jobs ──┐
+//!                        └──────────views / failures────────────────┴─▶ collector
+//! ```
+//!
+//! * one reader thread reads the inputs in order and sends each view;
+//! * `jobs` detection threads triangulate and detect; each hole contour then
+//!   travels as its own message to `jobs` characterization workers;
+//! * the collector (the calling thread) puts every view back together by index,
+//!   writes its annotated PLY atomically, and emits report lines and summary lines
+//!   in input order — so the output is byte-identical whatever `jobs` is.
+//!
+//! All channels are bounded: memory stays within a few views whatever the batch.
+
+use std::collections::{BTreeMap, HashSet};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use crossbeam_channel::{Receiver, Sender, bounded};
+use thiserror::Error;
+
+use crate::classify::Class;
+use crate::config::Config;
+use crate::io::atomic::{Target, write_atomic};
+use crate::io::{self, Input};
+use crate::outcome::ViewOutcome;
+use crate::stages::{CharacterizedHole, DetectedView, assemble, characterize_stage, detect_stage};
+use crate::view::RangeView;
+
+/// Where annotated PLY files go.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PlyOutput {
+    /// One file (a single input); multi-view inputs insert the view name.
+    File(PathBuf),
+    /// Standard output (a single view only).
+    Stdout,
+    /// A folder: `<stem>.ply` per input (`<stem>.<view>.ply` per view when an
+    /// input has several).
+    Dir(PathBuf),
+}
+
+/// A whole run.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// The inputs, in order.
+    pub inputs: Vec<Input>,
+    /// Annotated PLY destination (none: no PLY).
+    pub ply: Option<PlyOutput>,
+    /// Report destination (none: no report).
+    pub report: Option<Target>,
+    /// Every parameter.
+    pub config: Config,
+    /// Worker threads per parallel stage (at least 1).
+    pub jobs: usize,
+    /// Write ascii PLY instead of binary little endian.
+    pub ascii: bool,
+    /// Put timings in the report (off: byte-identical reports across runs).
+    pub timings: bool,
+}
+
+/// Why a run could not start or finish; per-input failures are counted in
+/// [`RunSummary`] instead.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// The outputs asked for are inconsistent.
+    #[error("{0}")]
+    Outputs(String),
+    /// The report could not be written.
+    #[error(transparent)]
+    Write(#[from] io::atomic::WriteError),
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RunSummary {
+    /// Inputs processed.
+    pub files: usize,
+    /// Inputs that failed.
+    pub failed: usize,
+    /// Views processed.
+    pub views: usize,
+    /// Holes found.
+    pub holes: usize,
+    /// Holes per class: artifact, opening, unclassified.
+    pub by_class: [usize; 3],
+}
+
+/// Capacity of every channel: bounds the views and contours in flight.
+const CAPACITY: usize = 4;
+
+enum ToDetect {
+    View {
+        file: usize,
+        index: usize,
+        count: usize,
+        view: Box<RangeView>,
+        read_seconds: f64,
+    },
+    Failed {
+        file: usize,
+        error: String,
+    },
+}
+
+struct ContourJob {
+    file: usize,
+    view: usize,
+    hole: usize,
+    shared: Arc<DetectedView>,
+}
+
+enum ToCollect {
+    View {
+        file: usize,
+        index: usize,
+        count: usize,
+        detected: Arc<DetectedView>,
+    },
+    Hole {
+        file: usize,
+        view: usize,
+        hole: usize,
+        result: CharacterizedHole,
+    },
+    Failed {
+        file: usize,
+        error: String,
+    },
+}
+
+/// The file name stem used for outputs of an input.
+fn stem(input: &Input) -> String {
+    match input {
+        Input::Stdin => "stdin".into(),
+        Input::Path(p) => p
+            .file_stem()
+            .map_or_else(|| "input".into(), |s| s.to_string_lossy().into_owned()),
+    }
+}
+
+/// `base` with `.name` inserted before the extension.
+fn with_view_name(base: &Path, name: &str) -> PathBuf {
+    let stem = base
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let ext = base
+        .extension()
+        .map_or_else(|| "ply".into(), |e| e.to_string_lossy().into_owned());
+    base.with_file_name(format!("{stem}.{name}.{ext}"))
+}
+
+impl Job {
+    fn check_outputs(&self) -> Result<(), RunError> {
+        let several = self.inputs.len() > 1;
+        if matches!(self.ply, Some(PlyOutput::Stdout))
+            && matches!(self.report, Some(Target::Stdout))
+        {
+            return Err(RunError::Outputs(
+                "-o - and --report - cannot both use standard output".into(),
+            ));
+        }
+        match &self.ply {
+            Some(PlyOutput::Stdout) if several => Err(RunError::Outputs(
+                "-o - takes a single input; give -o DIR for several".into(),
+            )),
+            Some(PlyOutput::File(p)) if several => Err(RunError::Outputs(format!(
+                "{}: several inputs need -o to name a folder",
+                p.display()
+            ))),
+            Some(PlyOutput::Dir(_)) => {
+                let mut seen = HashSet::new();
+                for i in &self.inputs {
+                    if !seen.insert(stem(i)) {
+                        return Err(RunError::Outputs(format!(
+                            "{}: two inputs would write the same output name '{}.ply'",
+                            i.display_name(),
+                            stem(i)
+                        )));
+                    }
+                }
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Where view `name` of input `file` goes (`None`: no PLY).
+    fn ply_target(
+        &self,
+        file: usize,
+        name: Option<&str>,
+        views: usize,
+    ) -> Result<Option<Target>, String> {
+        let name = name.filter(|_| views > 1);
+        Ok(match (&self.ply, name) {
+            (None, _) => None,
+            (Some(PlyOutput::Stdout), None) => Some(Target::Stdout),
+            (Some(PlyOutput::Stdout), Some(_)) => {
+                return Err(format!("has {views} views, but -o - writes a single view"));
+            }
+            (Some(PlyOutput::File(p)), None) => Some(Target::Path(p.clone())),
+            (Some(PlyOutput::File(p)), Some(n)) => Some(Target::Path(with_view_name(p, n))),
+            (Some(PlyOutput::Dir(d)), n) => {
+                let base = d.join(format!("{}.ply", stem(&self.inputs[file])));
+                Some(Target::Path(match n {
+                    Some(n) => with_view_name(&base, n),
+                    None => base,
+                }))
+            }
+        })
+    }
+}
+
+/// Per-view state in the collector.
+struct ViewSlot {
+    detected: Option<Arc<DetectedView>>,
+    results: Vec<Option<CharacterizedHole>>,
+    pending: usize,
+}
+
+impl ViewSlot {
+    fn new() -> ViewSlot {
+        ViewSlot {
+            detected: None,
+            results: Vec::new(),
+            pending: usize::MAX,
+        }
+    }
+    fn done(&self) -> bool {
+        self.detected.is_some() && self.pending == 0
+    }
+}
+
+#[derive(Default)]
+struct FileSlot {
+    count: Option<usize>,
+    views: BTreeMap<usize, ViewSlot>,
+    failed: Option<String>,
+}
+
+impl FileSlot {
+    fn done(&self) -> bool {
+        self.failed.is_some()
+            || self
+                .count
+                .is_some_and(|c| self.views.len() == c && self.views.values().all(ViewSlot::done))
+    }
+}
+
+/// The ordered output of the collector: report bytes and summary lines.
+struct Sink<'a> {
+    report: Option<ReportSink>,
+    log: &'a mut dyn FnMut(&str),
+    summary: RunSummary,
+}
+
+enum ReportSink {
+    Stdout,
+    File {
+        path: PathBuf,
+        tmp: tempfile::NamedTempFile,
+    },
+}
+
+impl ReportSink {
+    fn open(target: &Target) -> Result<ReportSink, io::atomic::WriteError> {
+        match target {
+            Target::Stdout => Ok(ReportSink::Stdout),
+            Target::Path(path) => {
+                let dir = match path.parent() {
+                    Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                    _ => PathBuf::from("."),
+                };
+                let tmp = tempfile::Builder::new()
+                    .prefix(".lacuna-")
+                    .suffix(".tmp")
+                    .tempfile_in(&dir)
+                    .map_err(|source| io::atomic::WriteError {
+                        path: path.display().to_string(),
+                        source,
+                    })?;
+                Ok(ReportSink::File {
+                    path: path.clone(),
+                    tmp,
+                })
+            }
+        }
+    }
+
+    fn write(&mut self, bytes: &[u8]) -> Result<(), io::atomic::WriteError> {
+        match self {
+            ReportSink::Stdout => write_atomic(&Target::Stdout, bytes),
+            ReportSink::File { path, tmp } => {
+                tmp.write_all(bytes)
+                    .map_err(|source| io::atomic::WriteError {
+                        path: path.display().to_string(),
+                        source,
+                    })
+            }
+        }
+    }
+
+    fn finish(self) -> Result<(), io::atomic::WriteError> {
+        if let ReportSink::File { path, tmp } = self {
+            let err = |source| io::atomic::WriteError {
+                path: path.display().to_string(),
+                source,
+            };
+            tmp.as_file().sync_all().map_err(err)?;
+            tmp.persist(&path).map_err(|e| err(e.error))?;
+        }
+        Ok(())
+    }
+}
+
+/// One line per view for stderr.
+pub fn summary_line(input: &str, o: &ViewOutcome) -> String {
+    let name = o
+        .view
+        .name
+        .as_deref()
+        .map_or_else(String::new, |n| format!(" [{n}]"));
+    let mut classes = [0usize; 3];
+    for h in &o.holes {
+        classes[class_index(h.classification.class)] += 1;
+    }
+    let islands: usize = o.holes.iter().map(|h| h.hole.islands.len()).sum();
+    let t = &o.timings;
+    format!(
+        "{input}{name}: {} points, {} triangles, {} holes ({} artifact, {} opening, {} unclassified), {} borders, {} islands, {:.2} s",
+        o.view.points.len(),
+        o.triangles,
+        o.holes.len(),
+        classes[0],
+        classes[1],
+        classes[2],
+        o.detection.borders.len(),
+        islands,
+        t.read + t.triangulate + t.detect + t.characterize
+    )
+}
+
+fn class_index(c: Class) -> usize {
+    match c {
+        Class::Artifact => 0,
+        Class::Opening => 1,
+        Class::Unclassified => 2,
+    }
+}
+
+/// Finishes one input: writes its PLY files and returns its report bytes, or the
+/// error line.
+fn finish_file(
+    job: &Job,
+    file: usize,
+    slot: FileSlot,
+    sink: &mut Sink<'_>,
+) -> Result<(), RunError> {
+    let input = job.inputs[file].display_name();
+    let several = job.inputs.len() > 1;
+    let outcome: Result<Vec<ViewOutcome>, String> = match slot.failed {
+        Some(e) => Err(e),
+        None => Ok(slot
+            .views
+            .into_values()
+            .filter_map(|v| {
+                let results = v.results.into_iter().flatten().collect();
+                v.detected.map(|d| assemble(d, results))
+            })
+            .collect()),
+    };
+    let written = outcome.and_then(|views| {
+        // Encode every PLY first, so that a failure leaves no file behind.
+        let mut plys = Vec::new();
+        for o in &views {
+            if let Some(t) = job
+                .ply_target(file, o.view.name.as_deref(), views.len())
+                .map_err(|e| format!("{input}: {e}"))?
+            {
+                plys.push((t, crate::io::annotated_ply::encode(o, job.ascii)));
+            }
+        }
+        for (t, bytes) in plys {
+            write_atomic(&t, &bytes).map_err(|e| e.to_string())?;
+        }
+        Ok(views)
+    });
+    sink.summary.files += 1;
+    match written {
+        Ok(views) => {
+            for o in &views {
+                (sink.log)(&summary_line(&input, o));
+                sink.summary.views += 1;
+                sink.summary.holes += o.holes.len();
+                for h in &o.holes {
+                    sink.summary.by_class[class_index(h.classification.class)] += 1;
+                }
+            }
+            if let Some(r) = &mut sink.report {
+                r.write(&crate::io::report::encode(
+                    &input,
+                    &job.config,
+                    &views,
+                    job.timings,
+                    !several,
+                ))?;
+            }
+        }
+        Err(e) => {
+            (sink.log)(&format!("error: {e}"));
+            sink.summary.failed += 1;
+            if let (Some(r), true) = (&mut sink.report, several) {
+                r.write(&crate::io::report::encode_failure(&input, &e))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn reader(inputs: Vec<Input>, config: Config, tx: Sender<ToDetect>) {
+    for (file, input) in inputs.iter().enumerate() {
+        let t0 = Instant::now();
+        let msg = match io::read_views(input, &config.read) {
+            Err(e) => vec![ToDetect::Failed {
+                file,
+                error: e.to_string(),
+            }],
+            Ok(views) if views.is_empty() => vec![ToDetect::Failed {
+                file,
+                error: format!("{}: no view in the file", input.display_name()),
+            }],
+            Ok(views) => {
+                let count = views.len();
+                let read_seconds = t0.elapsed().as_secs_f64();
+                views
+                    .into_iter()
+                    .enumerate()
+                    .map(|(index, view)| ToDetect::View {
+                        file,
+                        index,
+                        count,
+                        view: Box::new(view),
+                        read_seconds,
+                    })
+                    .collect()
+            }
+        };
+        for m in msg {
+            if tx.send(m).is_err() {
+                return;
+            }
+        }
+    }
+}
+
+fn detector(
+    inputs: Arc<Vec<Input>>,
+    config: Arc<Config>,
+    rx: Receiver<ToDetect>,
+    jobs_tx: Sender<ContourJob>,
+    out: Sender<ToCollect>,
+) {
+    for msg in rx {
+        let sent = match msg {
+            ToDetect::Failed { file, error } => out.send(ToCollect::Failed { file, error }).is_ok(),
+            ToDetect::View {
+                file,
+                index,
+                count,
+                view,
+                read_seconds,
+            } => {
+                let name = view.name.clone();
+                match detect_stage(*view, &config, read_seconds) {
+                    Err(e) => {
+                        let view = name.map_or_else(String::new, |n| format!(" [{n}]"));
+                        out.send(ToCollect::Failed {
+                            file,
+                            error: format!("{}{view}: {e}", inputs[file].display_name()),
+                        })
+                        .is_ok()
+                    }
+                    Ok(d) => {
+                        let detected = Arc::new(d);
+                        let holes = detected.detection.holes.len();
+                        let mut ok = true;
+                        for hole in 0..holes {
+                            let job = ContourJob {
+                                file,
+                                view: index,
+                                hole,
+                                shared: Arc::clone(&detected),
+                            };
+                            ok &= jobs_tx.send(job).is_ok();
+                        }
+                        // Sent last and by move: once every hole result is in, the
+                        // collector holds the only reference.
+                        ok && out
+                            .send(ToCollect::View {
+                                file,
+                                index,
+                                count,
+                                detected,
+                            })
+                            .is_ok()
+                    }
+                }
+            }
+        };
+        if !sent {
+            return;
+        }
+    }
+}
+
+fn characterizer(config: Arc<Config>, rx: Receiver<ContourJob>, out: Sender<ToCollect>) {
+    for job in rx {
+        let result = characterize_stage(&job.shared, job.hole, &config);
+        let (file, view, hole) = (job.file, job.view, job.hole);
+        drop(job);
+        if out
+            .send(ToCollect::Hole {
+                file,
+                view,
+                hole,
+                result,
+            })
+            .is_err()
+        {
+            return;
+        }
+    }
+}
+
+/// Runs a whole job. Summary lines (and per-input errors) go to `log`, in input
+/// order. Returns what was done; per-input failures are counted, not returned.
+pub fn run(job: &Job, log: &mut dyn FnMut(&str)) -> Result<RunSummary, RunError> {
+    job.check_outputs()?;
+    if let Some(PlyOutput::Dir(d)) = &job.ply {
+        std::fs::create_dir_all(d).map_err(|source| io::atomic::WriteError {
+            path: d.display().to_string(),
+            source,
+        })?;
+    }
+    let jobs = job.jobs.max(1);
+    let (view_tx, view_rx) = bounded::<ToDetect>(CAPACITY);
+    let (contour_tx, contour_rx) = bounded::<ContourJob>(CAPACITY * jobs);
+    let (collect_tx, collect_rx) = bounded::<ToCollect>(CAPACITY * jobs);
+    let inputs = Arc::new(job.inputs.clone());
+    let config = Arc::new(job.config.clone());
+
+    let mut sink = Sink {
+        report: None,
+        log,
+        summary: RunSummary::default(),
+    };
+    let mut report_error = None;
+    std::thread::scope(|scope| {
+        {
+            let (inputs, config) = (job.inputs.clone(), job.config.clone());
+            scope.spawn(move || reader(inputs, config, view_tx));
+        }
+        for _ in 0..jobs {
+            let (inputs, config) = (Arc::clone(&inputs), Arc::clone(&config));
+            let (rx, jtx, out) = (view_rx.clone(), contour_tx.clone(), collect_tx.clone());
+            scope.spawn(move || detector(inputs, config, rx, jtx, out));
+        }
+        for _ in 0..jobs {
+            let config = Arc::clone(&config);
+            let (rx, out) = (contour_rx.clone(), collect_tx.clone());
+            scope.spawn(move || characterizer(config, rx, out));
+        }
+        drop((view_rx, contour_tx, contour_rx, collect_tx));
+
+        if let Some(t) = &job.report {
+            match ReportSink::open(t) {
+                Ok(r) => sink.report = Some(r),
+                Err(e) => report_error = Some(RunError::Write(e)),
+            }
+        }
+        let mut files: BTreeMap<usize, FileSlot> = BTreeMap::new();
+        let mut next = 0usize;
+        for msg in collect_rx.iter() {
+            let file = match &msg {
+                ToCollect::Failed { file, .. }
+                | ToCollect::View { file, .. }
+                | ToCollect::Hole { file, .. } => *file,
+            };
+            // Late messages of an input already finished (one of its views failed).
+            if file < next {
+                continue;
+            }
+            match msg {
+                ToCollect::Failed { file, error } => {
+                    let slot = files.entry(file).or_default();
+                    slot.failed.get_or_insert(error);
+                }
+                ToCollect::View {
+                    file,
+                    index,
+                    count,
+                    detected,
+                } => {
+                    let slot = files.entry(file).or_default();
+                    slot.count = Some(count);
+                    let v = slot.views.entry(index).or_insert_with(ViewSlot::new);
+                    let holes = detected.detection.holes.len();
+                    v.results.resize_with(holes, || None);
+                    let arrived = v.results.iter().filter(|r| r.is_some()).count();
+                    v.pending = holes - arrived;
+                    v.detected = Some(detected);
+                }
+                ToCollect::Hole {
+                    file,
+                    view,
+                    hole,
+                    result,
+                } => {
+                    let slot = files.entry(file).or_default();
+                    let v = slot.views.entry(view).or_insert_with(ViewSlot::new);
+                    if v.results.len() <= hole {
+                        v.results.resize_with(hole + 1, || None);
+                    }
+                    v.results[hole] = Some(result);
+                    if v.detected.is_some() {
+                        v.pending -= 1;
+                    }
+                }
+            }
+            // Emit every finished input in order.
+            while files.get(&next).is_some_and(FileSlot::done) {
+                let slot = files.remove(&next).unwrap_or_default();
+                if report_error.is_none() {
+                    if let Err(e) = finish_file(job, next, slot, &mut sink) {
+                        report_error = Some(e);
+                    }
+                }
+                next += 1;
+            }
+        }
+    });
+    if let Some(e) = report_error {
+        return Err(e);
+    }
+    let summary = sink.summary.clone();
+    // A single input that failed leaves no report behind.
+    let keep = !(job.inputs.len() == 1 && summary.failed == 1);
+    if let Some(r) = sink.report.take() {
+        if keep {
+            r.finish()?;
+        }
+    }
+    Ok(summary)
+}

@@ -1,0 +1,190 @@
+//! The pipeline's stages as plain functions over plain data. [`crate::pipeline`]
+//! runs them on threads connected by channels; [`process_view`] runs them one
+//! after the other. Both give the same result.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::characterize::{self, Features, Surface};
+use crate::classify::{self, Classification};
+use crate::config::Config;
+use crate::detect::{ViewDetection, detect_view};
+use crate::holes::{Detection, Hole};
+use crate::mesh::TriangulateError;
+use crate::outcome::{HoleOutcome, ViewOutcome, ViewTimings};
+use crate::view::{P3, Projection, RangeView};
+
+/// A view after detection, shared read-only by the characterization of its
+/// contours.
+#[derive(Debug)]
+pub struct DetectedView {
+    /// The input view.
+    pub view: RangeView,
+    /// Kept faces, holes, borders.
+    pub detection: Detection,
+    /// The kept surface, indexed; `None` when the view has no hole.
+    pub surface: Option<Surface>,
+    /// Triangulation domain.
+    pub projection: Projection,
+    /// Triangles of the triangulation.
+    pub triangles: usize,
+    /// Exact 2D duplicates.
+    pub duplicates: usize,
+    /// Points behind the viewpoint.
+    pub unprojectable: usize,
+    /// Non-manifold mesh edges.
+    pub nonmanifold_edges: usize,
+    /// Median `h(v)`.
+    pub median_spacing: f64,
+    /// Seconds spent so far (read, triangulate, detect).
+    pub timings: ViewTimings,
+}
+
+/// Stage 2: triangulate and detect; index the kept surface for stage 3.
+pub fn detect_stage(
+    view: RangeView,
+    config: &Config,
+    read_seconds: f64,
+) -> Result<DetectedView, TriangulateError> {
+    let ViewDetection {
+        mesh,
+        removal,
+        detection,
+        timings,
+    } = detect_view(&view, &config.detect)?;
+    let t0 = Instant::now();
+    let surface = (!detection.holes.is_empty()).then(|| {
+        let mut used = vec![false; view.points.len()];
+        for f in &detection.faces {
+            for &v in f {
+                used[v as usize] = true;
+            }
+        }
+        let points: Vec<P3> = view
+            .points
+            .iter()
+            .zip(&used)
+            .filter(|(_, u)| **u)
+            .map(|(p, _)| *p)
+            .collect();
+        Surface::new(points)
+    });
+    let index_seconds = t0.elapsed().as_secs_f64();
+    Ok(DetectedView {
+        projection: mesh.projection,
+        triangles: mesh.triangles.len(),
+        duplicates: mesh.duplicates,
+        unprojectable: mesh.unprojectable,
+        nonmanifold_edges: mesh.nonmanifold_edges,
+        median_spacing: removal.median_spacing,
+        timings: ViewTimings {
+            read: read_seconds,
+            triangulate: timings.triangulate,
+            detect: timings.detect + index_seconds,
+            characterize: 0.0,
+        },
+        view,
+        detection,
+        surface,
+    })
+}
+
+/// The result of stage 3 for one contour.
+#[derive(Debug, Clone)]
+pub struct CharacterizedHole {
+    /// What characterization measured.
+    pub features: Features,
+    /// The decision.
+    pub classification: Classification,
+    /// Seconds spent.
+    pub seconds: f64,
+}
+
+/// Stage 3: characterize and classify hole `index` of a detected view.
+pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> CharacterizedHole {
+    let t0 = Instant::now();
+    let hole: &Hole = &d.detection.holes[index];
+    let contour: Vec<P3> = hole
+        .contour
+        .iter()
+        .map(|&i| d.view.points[i as usize])
+        .collect();
+    let empty;
+    let surface = match &d.surface {
+        Some(s) => s,
+        None => {
+            empty = Surface::new(Vec::new());
+            &empty
+        }
+    };
+    let features =
+        characterize::characterize(&contour, surface, d.view.viewpoint, &config.characterize);
+    let classification = classify::classify(&features, &config.classify);
+    CharacterizedHole {
+        features,
+        classification,
+        seconds: t0.elapsed().as_secs_f64(),
+    }
+}
+
+/// Stage 4: puts a detected view and its characterized holes together.
+/// `results[i]` belongs to hole `i`.
+pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOutcome {
+    // The pipeline hands over the last reference; a shared one is copied.
+    let d = Arc::try_unwrap(d).unwrap_or_else(|s| DetectedView {
+        view: s.view.clone(),
+        detection: s.detection.clone(),
+        surface: None,
+        projection: s.projection,
+        triangles: s.triangles,
+        duplicates: s.duplicates,
+        unprojectable: s.unprojectable,
+        nonmanifold_edges: s.nonmanifold_edges,
+        median_spacing: s.median_spacing,
+        timings: s.timings,
+    });
+    let mut detection = d.detection;
+    let holes_in = std::mem::take(&mut detection.holes);
+    let mut timings = d.timings;
+    timings.characterize = results.iter().map(|r| r.seconds).sum();
+    let holes = holes_in
+        .into_iter()
+        .zip(results)
+        .map(|(hole, r)| HoleOutcome {
+            hole,
+            features: r.features,
+            classification: r.classification,
+        })
+        .collect();
+    ViewOutcome {
+        view: d.view,
+        projection: d.projection,
+        triangles: d.triangles,
+        duplicates: d.duplicates,
+        unprojectable: d.unprojectable,
+        nonmanifold_edges: d.nonmanifold_edges,
+        median_spacing: d.median_spacing,
+        detection,
+        holes,
+        timings,
+    }
+}
+
+/// Runs every stage on one view, without threads.
+///
+/// ```
+/// use lacuna::synth::fixtures::{plane_grid, Gap, PlaneGrid};
+/// let grid = PlaneGrid {
+///     gaps: vec![Gap::Disk { center: [0.4, 0.4], radius: 0.15 }],
+///     ..PlaneGrid::default()
+/// };
+/// let out = lacuna::stages::process_view(plane_grid(&grid), &Default::default()).unwrap();
+/// assert_eq!(out.holes.len(), 1);
+/// ```
+pub fn process_view(view: RangeView, config: &Config) -> Result<ViewOutcome, TriangulateError> {
+    let d = detect_stage(view, config, 0.0)?;
+    let results = (0..d.detection.holes.len())
+        .map(|i| characterize_stage(&d, i, config))
+        .collect();
+    Ok(assemble(Arc::new(d), results))
+}
