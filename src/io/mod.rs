@@ -3,6 +3,12 @@
 //! Readers turn PLY, EXR and LAS/LAZ files into validated [`RangeView`]s; writers
 //! turn results into the annotated PLY and the JSON report. Nothing outside this
 //! module sees a raw file type.
+//!
+//! The format of an input is told by its first bytes, never by its name:
+//! `ply\n` (or `ply\r\n`) is PLY, `76 2f 31 01` is OpenEXR,
+//! `LASF` is LAS or LAZ. Every reader works on the whole input held in
+//! memory, so a file and standard input are parsed the same way. See
+//! `docs/INPUTS.md` for the formats, parameters and bad-input rules.
 
 use std::path::PathBuf;
 
@@ -10,6 +16,10 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::view::{P3, RangeView, ViewError};
+
+mod exr;
+mod las;
+mod ply;
 
 /// Where a reader takes its bytes from.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -114,6 +124,34 @@ pub enum ReadError {
         /// The input.
         path: String,
     },
+    /// A malformed or hostile PLY file.
+    #[error("{path}: PLY: {}{message}", ply_location(.element, .index))]
+    Ply {
+        /// The input.
+        path: String,
+        /// The element concerned (`vertex`, `face`, `range_grid`, ...), if any.
+        element: Option<String>,
+        /// The record of that element, if known (0-based).
+        index: Option<u64>,
+        /// What is wrong (one line).
+        message: String,
+    },
+    /// A malformed, hostile or unsupported EXR file.
+    #[error("{path}: EXR: {message}")]
+    Exr {
+        /// The input.
+        path: String,
+        /// What is wrong (one line).
+        message: String,
+    },
+    /// A malformed or hostile LAS/LAZ file.
+    #[error("{path}: LAS: {message}")]
+    Las {
+        /// The input.
+        path: String,
+        /// What is wrong (one line).
+        message: String,
+    },
     /// The points do not form a valid view.
     #[error("{path}: {source}")]
     View {
@@ -125,9 +163,89 @@ pub enum ReadError {
 }
 
 /// Reads every range view of one input.
+///
+/// The format is detected from the first bytes ([`detect_format`]); standard input
+/// is read to its end first and then parsed like a file.
 pub fn read_views(input: &Input, params: &ReadParams) -> Result<Vec<RangeView>, ReadError> {
-    let _ = params;
-    Err(ReadError::UnknownFormat {
-        path: input.display_name(),
-    })
+    let name = input.display_name();
+    let bytes = match input {
+        Input::Path(p) => std::fs::read(p),
+        Input::Stdin => {
+            let mut buf = Vec::new();
+            std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut buf).map(|_| buf)
+        }
+    }
+    .map_err(|source| ReadError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    read_views_from_bytes(&name, bytes, params)
+}
+
+/// Reads every range view of an input already held in memory; `name` is used in
+/// messages. This is what [`read_views`] does after reading the bytes.
+pub fn read_views_from_bytes(
+    name: &str,
+    bytes: Vec<u8>,
+    params: &ReadParams,
+) -> Result<Vec<RangeView>, ReadError> {
+    match detect_format(&bytes) {
+        Some(Format::Ply) => ply::read(name, &bytes, params).map(|v| vec![v]),
+        Some(Format::Exr) => exr::read(name, &bytes, params).map(|v| vec![v]),
+        Some(Format::Las) => las::read(name, bytes, params),
+        None => Err(ReadError::UnknownFormat {
+            path: name.to_string(),
+        }),
+    }
+}
+
+/// An input format, as told by the first bytes of the input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Starts with `ply\n` or `ply\r\n`.
+    Ply,
+    /// Starts with the OpenEXR magic number `76 2f 31 01`.
+    Exr,
+    /// Starts with `LASF` (LAS or LAZ).
+    Las,
+}
+
+/// Tells the format from the magic bytes at the start of `bytes` (never from a
+/// file name). `None` when no reader recognises them.
+///
+/// ```
+/// use lacuna::io::{detect_format, Format};
+/// assert_eq!(detect_format(b"ply\nformat ascii 1.0\n"), Some(Format::Ply));
+/// assert_eq!(detect_format(b"LASF...."), Some(Format::Las));
+/// assert_eq!(detect_format(b"\x76\x2f\x31\x01...."), Some(Format::Exr));
+/// assert_eq!(detect_format(b"plyx"), None);
+/// ```
+pub fn detect_format(bytes: &[u8]) -> Option<Format> {
+    if bytes.starts_with(b"ply\n") || bytes.starts_with(b"ply\r\n") {
+        Some(Format::Ply)
+    } else if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+        Some(Format::Exr)
+    } else if bytes.starts_with(b"LASF") {
+        Some(Format::Las)
+    } else {
+        None
+    }
+}
+
+/// Makes a message from a dependency fit on one line.
+pub(crate) fn one_line(message: impl std::fmt::Display) -> String {
+    message
+        .to_string()
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `element <name>[ record <index>]: ` for [`ReadError::Ply`].
+fn ply_location(element: &Option<String>, index: &Option<u64>) -> String {
+    match (element, index) {
+        (Some(e), Some(i)) => format!("element {e} record {i}: "),
+        (Some(e), None) => format!("element {e}: "),
+        _ => String::new(),
+    }
 }

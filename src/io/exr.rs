@@ -1,0 +1,275 @@
+//! EXR depth-map reader (crate `exr`, block level, so that only the chosen part
+//! and channel are decoded).
+//!
+//! * Channel: `params.channel`, else the first of `Z`, `depth`, `Y`, `R` that
+//!   exists (exact names, looked for in every part before the next name is tried).
+//!   An explicit channel may be layer-qualified, `left.Z`: a channel of that exact
+//!   name, or else channel `Z` of the part named `left`.
+//! * Part: `params.part` (name or index), else the first part holding the channel.
+//! * Pixel `(u, v)` = column and row in the data window (row 0 = its first
+//!   scanline), whatever the window's origin. Half, float and uint samples.
+//! * Depth: planar (default) or radial through [`Intrinsics`]; invalid (counted,
+//!   not kept): non-finite, `<= 0`, or above `params.max_depth`.
+//! * Hostile data windows: the uncompressed size of every part must stay within
+//!   [`MAX_EXPANSION`] x file size + 1 MiB before anything is decoded.
+
+use std::io::Cursor;
+
+use ::exr::block::reader::ChunksReader;
+use ::exr::math::Vec2;
+use ::exr::meta::attribute::SampleType;
+use ::exr::meta::header::Header;
+use ::exr::prelude::f16;
+
+use super::{DepthKind, ReadError, ReadParams, one_line};
+use crate::view::{InputKind, Intrinsics, RangeView, ViewBuilder};
+
+/// The default depth channels, in order of preference.
+pub const DEFAULT_CHANNELS: [&str; 4] = ["Z", "depth", "Y", "R"];
+
+/// Largest ratio of uncompressed pixel bytes (all parts, all channels) to file
+/// bytes that is believed (plus a 1 MiB allowance). Real compressors stay far
+/// below it; a forged data window does not.
+pub const MAX_EXPANSION: u64 = 2000;
+
+/// The chosen part and channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Choice {
+    part: usize,
+    channel: usize,
+}
+
+/// Reads one EXR file (already in memory) into its view.
+pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<RangeView, ReadError> {
+    let err = |message: String| ReadError::Exr {
+        path: name.to_string(),
+        message,
+    };
+    let reader = ::exr::block::read(Cursor::new(bytes), false).map_err(|e| match e {
+        // the crate refuses deep headers while reading them
+        ::exr::error::Error::NotSupported(m) if m.contains("deep") => {
+            err("deep EXR is not supported".to_string())
+        }
+        e => err(format!("bad header: {}", one_line(e))),
+    })?;
+    let headers = reader.headers();
+    check_sizes(headers, bytes.len() as u64).map_err(err)?;
+    let choice = choose(headers, params).map_err(err)?;
+    let header = &headers[choice.part];
+    let desc = &header.channels.list[choice.channel];
+    if desc.sampling != Vec2(1, 1) {
+        return Err(err(format!(
+            "channel {} is subsampled ({}x{}); only full-resolution channels are supported",
+            desc.name, desc.sampling.0, desc.sampling.1
+        )));
+    }
+    let (w, h) = (header.layer_size.0, header.layer_size.1);
+    let (width, height) = match (u32::try_from(w), u32::try_from(h)) {
+        (Ok(a), Ok(b)) => (a, b),
+        _ => return Err(err(format!("data window {w}x{h} is too large"))),
+    };
+    let depth = decode(reader, choice, w, h)
+        .map_err(|e| err(format!("bad pixel data: {}", one_line(e))))?;
+    let k = intrinsics(width, height, params);
+    let mut b = ViewBuilder::new_grid(InputKind::Exr, [0.0; 3], width, height);
+    b.intrinsics(k);
+    let max = params.max_depth.unwrap_or(f64::INFINITY);
+    let valid = |d: f64| d.is_finite() && d > 0.0 && d <= max;
+    b.reserve(depth.iter().filter(|&&d| valid(d)).count());
+    for v in 0..height {
+        for u in 0..width {
+            let d = depth[v as usize * w + u as usize];
+            if !valid(d) {
+                b.count_invalid();
+                continue;
+            }
+            let p = match params.depth {
+                DepthKind::Planar => k.unproject_planar(f64::from(u), f64::from(v), d),
+                DepthKind::Radial => k.unproject_radial(f64::from(u), f64::from(v), d),
+            };
+            b.push_pixel(p, u, v);
+        }
+    }
+    b.finish().map_err(|source| ReadError::View {
+        path: name.to_string(),
+        source,
+    })
+}
+
+/// `fx fy cx cy` from the parameters, the rest from [`Intrinsics::from_hfov`].
+fn intrinsics(width: u32, height: u32, params: &ReadParams) -> Intrinsics {
+    let d = Intrinsics::from_hfov(width, height, params.hfov);
+    Intrinsics {
+        fx: params.fx.unwrap_or(d.fx),
+        fy: params.fy.unwrap_or(d.fy),
+        cx: params.cx.unwrap_or(d.cx),
+        cy: params.cy.unwrap_or(d.cy),
+    }
+}
+
+/// Bounds the uncompressed size of all parts by the file size.
+fn check_sizes(headers: &[Header], file_len: u64) -> Result<(), String> {
+    let limit = MAX_EXPANSION
+        .saturating_mul(file_len)
+        .saturating_add(1 << 20);
+    let mut total: u64 = 0;
+    for h in headers {
+        let px = (h.layer_size.0 as u64).saturating_mul(h.layer_size.1 as u64);
+        let per_px: u64 = h
+            .channels
+            .list
+            .iter()
+            .map(|c| match c.sample_type {
+                SampleType::F16 => 2,
+                SampleType::F32 | SampleType::U32 => 4,
+            })
+            .sum();
+        total = total.saturating_add(px.saturating_mul(per_px.max(1)));
+        if total > limit {
+            return Err(format!(
+                "data window {}x{} needs {total} bytes uncompressed, implausible for a file of {file_len} bytes (limit {limit})",
+                h.layer_size.0, h.layer_size.1
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn part_name(h: &Header) -> Option<String> {
+    h.own_attributes.layer_name.as_ref().map(|t| t.to_string())
+}
+
+fn channel_index(h: &Header, channel: &str) -> Option<usize> {
+    h.channels.list.iter().position(|c| c.name == *channel)
+}
+
+/// The channels found in the candidate parts, for messages.
+fn channels_found(headers: &[Header], parts: &[usize]) -> String {
+    let mut names = Vec::new();
+    for &i in parts {
+        let prefix = part_name(&headers[i])
+            .map_or_else(|| format!("part {i}"), |n| format!("part {i} ({n})"));
+        let list: Vec<String> = headers[i]
+            .channels
+            .list
+            .iter()
+            .map(|c| c.name.to_string())
+            .collect();
+        names.push(format!("{prefix}: {}", list.join(", ")));
+    }
+    names.join("; ")
+}
+
+/// Picks the part and the channel (module docs).
+fn choose(headers: &[Header], params: &ReadParams) -> Result<Choice, String> {
+    let parts: Vec<usize> = match &params.part {
+        Some(p) => {
+            let by_index = p.parse::<usize>().ok().filter(|&i| i < headers.len());
+            let by_name = || {
+                headers
+                    .iter()
+                    .position(|h| part_name(h).as_deref() == Some(p.as_str()))
+            };
+            match by_index.or_else(by_name) {
+                Some(i) => vec![i],
+                None => {
+                    let names: Vec<String> = (0..headers.len())
+                        .map(|i| {
+                            part_name(&headers[i])
+                                .map_or_else(|| i.to_string(), |n| format!("{i} ({n})"))
+                        })
+                        .collect();
+                    return Err(format!("no part {p} (parts: {})", names.join(", ")));
+                }
+            }
+        }
+        None => (0..headers.len()).collect(),
+    };
+    let deep = |i: &usize| headers[*i].deep;
+    if parts.iter().all(deep) {
+        return Err("deep EXR is not supported".to_string());
+    }
+    let flat: Vec<usize> = parts.iter().copied().filter(|i| !deep(i)).collect();
+    let wanted: Vec<&str> = match &params.channel {
+        Some(c) => vec![c.as_str()],
+        None => DEFAULT_CHANNELS.to_vec(),
+    };
+    for name in &wanted {
+        for &part in &flat {
+            if let Some(channel) = channel_index(&headers[part], name) {
+                return Ok(Choice { part, channel });
+            }
+        }
+        // layer-qualified, explicit only: `left.Z` = channel Z of part `left`
+        if let (Some(_), Some((layer, channel))) = (&params.channel, name.rsplit_once('.')) {
+            for &part in &flat {
+                let h = &headers[part];
+                if part_name(h).as_deref() == Some(layer) {
+                    if let Some(channel) = channel_index(h, channel) {
+                        return Ok(Choice { part, channel });
+                    }
+                }
+            }
+        }
+    }
+    if parts.iter().any(deep) && params.part.is_none() && params.channel.is_none() {
+        return Err(
+            "deep EXR is not supported (and no flat part holds a depth channel)".to_string(),
+        );
+    }
+    Err(format!(
+        "no depth channel {} (channels found: {})",
+        wanted.join(" or "),
+        channels_found(headers, &flat)
+    ))
+}
+
+/// Decodes the chosen channel of the chosen part (full resolution level only)
+/// into `w x h` depths, row-major; pixels of missing blocks stay NaN.
+fn decode(
+    reader: ::exr::block::reader::Reader<Cursor<&[u8]>>,
+    choice: Choice,
+    w: usize,
+    h: usize,
+) -> ::exr::error::Result<Vec<f64>> {
+    let mut depth = vec![f64::NAN; w * h];
+    let sample_type = reader.headers()[choice.part].channels.list[choice.channel].sample_type;
+    let chunks = reader.filter_chunks(false, |_, _, block| {
+        block.layer == choice.part && block.level == Vec2(0, 0)
+    })?;
+    chunks.decompress_sequential(false, |meta, block| {
+        let header = &meta.headers[choice.part];
+        for line in block.lines(&header.channels) {
+            let loc = line.location;
+            if loc.channel != choice.channel {
+                continue;
+            }
+            let (x0, y) = (loc.position.0, loc.position.1);
+            if y >= h || x0 + loc.sample_count > w {
+                return Err(::exr::error::Error::Invalid(
+                    "line outside the data window".into(),
+                ));
+            }
+            let row = &mut depth[y * w + x0..y * w + x0 + loc.sample_count];
+            match sample_type {
+                SampleType::F16 => {
+                    for (slot, s) in row.iter_mut().zip(line.read_samples::<f16>()) {
+                        *slot = f64::from(s?.to_f32());
+                    }
+                }
+                SampleType::F32 => {
+                    for (slot, s) in row.iter_mut().zip(line.read_samples::<f32>()) {
+                        *slot = f64::from(s?);
+                    }
+                }
+                SampleType::U32 => {
+                    for (slot, s) in row.iter_mut().zip(line.read_samples::<u32>()) {
+                        *slot = f64::from(s?);
+                    }
+                }
+            }
+        }
+        Ok(())
+    })?;
+    Ok(depth)
+}
