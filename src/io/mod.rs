@@ -125,7 +125,7 @@ pub enum ReadError {
         path: String,
     },
     /// A malformed or hostile PLY file.
-    #[error("{path}: PLY: {}{message}", ply_location(.element, .index))]
+    #[error("{path}: PLY: {}{message}", ply_location(.element, .index, .message))]
     Ply {
         /// The input.
         path: String,
@@ -241,11 +241,14 @@ pub(crate) fn one_line(message: impl std::fmt::Display) -> String {
         .join(" ")
 }
 
-/// `element <name>[ record <index>]: ` for [`ReadError::Ply`].
-fn ply_location(element: &Option<String>, index: &Option<u64>) -> String {
+/// `element <name>[ record <index>]: ` for [`ReadError::Ply`], unless the
+/// message already starts by naming the element.
+fn ply_location(element: &Option<String>, index: &Option<u64>, message: &str) -> String {
     match (element, index) {
         (Some(e), Some(i)) => format!("element {e} record {i}: "),
-        (Some(e), None) => format!("element {e}: "),
+        (Some(e), None) if !message.starts_with(&format!("element {e} ")) => {
+            format!("element {e}: ")
+        }
         _ => String::new(),
     }
 }
