@@ -124,12 +124,14 @@ impl Config {
             )?;
         }
         let le = &self.detect.long_edges;
-        check(
-            (1..=crate::mesh::spacing::MAX_K).contains(&le.k),
-            "detect.long_edges.k",
-            le.k,
-            "must be between 1 and 8",
-        )?;
+        if let Some(k) = le.k {
+            check(
+                (1..=crate::mesh::spacing::MAX_K).contains(&k),
+                "detect.long_edges.k",
+                k,
+                "must be between 1 and 8",
+            )?;
+        }
         check(
             le.alpha.is_finite() && le.alpha > 1.0,
             "detect.long_edges.alpha",

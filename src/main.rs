@@ -138,8 +138,9 @@ struct DetectArgs {
     #[arg(long, help_heading = "Detection")]
     projection: Option<String>,
 
-    #[arg(long, help_heading = "Detection",
-          help = dflt("local spacing h(v) is the k-th shortest incident Delaunay edge", defaults().detect.long_edges.k))]
+    /// Local spacing h(v) is the k-th shortest incident Delaunay edge [default: 2;
+    /// 6 for LAS/LAZ, whose scan lines are denser along the track than across].
+    #[arg(long, help_heading = "Detection")]
     k: Option<usize>,
 
     #[arg(long, help_heading = "Detection",
@@ -232,8 +233,8 @@ fn build_config(a: &DetectArgs) -> Result<Config> {
         d.triangulate.projection = Some(v.parse::<Projection>().map_err(anyhow::Error::msg)?);
     }
     let le = &mut d.long_edges;
-    if let Some(v) = a.k {
-        le.k = v;
+    if a.k.is_some() {
+        le.k = a.k;
     }
     if let Some(v) = a.alpha {
         le.alpha = v;

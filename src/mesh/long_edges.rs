@@ -12,14 +12,17 @@ use serde::{Deserialize, Serialize};
 
 use super::spacing::{length_2d, local_spacing, median};
 use super::{NONE, TriMesh};
-use crate::view::{P3, Projection, RangeView};
+use crate::view::{InputKind, P3, Projection, RangeView};
 
 /// Parameters of the long-edge rule. `Default` gives the shipped values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
-    /// Which shortest incident edge defines the local spacing `h(v)` (default 2).
-    pub k: usize,
+    /// Which shortest incident edge defines the local spacing `h(v)`. Default
+    /// (`None`): 2, but 6 for LAS/LAZ, whose airborne scan lines sample far more
+    /// densely along than across the track: on `data/autzen_trim.laz` k = 2 tears
+    /// the tile into 156 holes along the scan lines, k = 6 leaves 2 (alpha 3).
+    pub k: Option<usize>,
     /// An edge longer than `alpha * min(h(a), h(b))` in 2D spans a gap (default 3).
     pub alpha: f64,
     /// Relative range difference that marks a depth discontinuity (default 0.03;
@@ -34,7 +37,7 @@ pub struct Params {
 impl Default for Params {
     fn default() -> Self {
         Params {
-            k: 2,
+            k: None,
             alpha: 3.0,
             depth_jump: Some(0.03),
             max_step: None,
@@ -54,13 +57,21 @@ pub struct Removal {
     pub median_spacing: f64,
 }
 
+/// The default `k` for an input kind (see [`Params::k`]).
+pub fn default_k(kind: InputKind) -> usize {
+    match kind {
+        InputKind::Las => 6,
+        _ => 2,
+    }
+}
+
 fn dist(a: P3, b: P3) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
 /// Applies the rule to every edge of `mesh` (whose points are `view.points`).
 pub fn remove_long_edges(view: &RangeView, mesh: &TriMesh, params: &Params) -> Removal {
-    let h = local_spacing(mesh, params.k);
+    let h = local_spacing(mesh, params.k.unwrap_or_else(|| default_k(view.kind)));
     let median_spacing = median(&h);
     if mesh.from_mesh {
         return Removal {
