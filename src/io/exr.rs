@@ -273,3 +273,71 @@ fn decode(
     })?;
     Ok(depth)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ::exr::meta::attribute::ChannelDescription;
+    use ::exr::prelude::SmallVec;
+
+    fn header(w: usize, h: usize, channels: &[&str]) -> Header {
+        let list = channels
+            .iter()
+            .map(|n| ChannelDescription::named(*n, SampleType::F32))
+            .collect::<Vec<_>>();
+        Header::new("part".into(), (w, h), SmallVec::from_vec(list))
+    }
+
+    #[test]
+    fn size_bound_scales_with_the_file() {
+        let h = header(1000, 1000, &["Z"]); // 4 MB uncompressed
+        assert!(check_sizes(std::slice::from_ref(&h), 2000).is_ok());
+        let e = check_sizes(std::slice::from_ref(&h), 1000).unwrap_err();
+        assert!(e.contains("implausible"), "{e}");
+    }
+
+    #[test]
+    fn default_channel_order_and_explicit_choice() {
+        let hs = [header(2, 2, &["R", "Y"]), header(2, 2, &["depth"])];
+        let p = ReadParams::default();
+        // `depth` (any part) beats `Y`
+        assert_eq!(
+            choose(&hs, &p),
+            Ok(Choice {
+                part: 1,
+                channel: 0
+            })
+        );
+        let p = ReadParams {
+            channel: Some("R".into()),
+            ..ReadParams::default()
+        };
+        assert_eq!(
+            choose(&hs, &p),
+            Ok(Choice {
+                part: 0,
+                channel: 0
+            })
+        );
+    }
+
+    #[test]
+    fn intrinsics_fill_only_what_is_missing() {
+        let p = ReadParams {
+            fy: Some(7.0),
+            cx: Some(1.0),
+            ..ReadParams::default()
+        };
+        let k = intrinsics(640, 480, &p);
+        let d = Intrinsics::from_hfov(640, 480, 60.0);
+        assert_eq!(
+            k,
+            Intrinsics {
+                fx: d.fx,
+                fy: 7.0,
+                cx: 1.0,
+                cy: d.cy
+            }
+        );
+    }
+}

@@ -112,3 +112,27 @@ fn check_laz_chunk_table(bytes: &[u8]) -> Result<(), String> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forged_laz_chunk_count_is_refused() {
+        let mut b = vec![0u8; 400];
+        b[104] = 0x80; // compressed point format 0
+        b[96..100].copy_from_slice(&200u32.to_le_bytes()); // point data at 200
+        b[200..208].copy_from_slice(&300i64.to_le_bytes()); // chunk table at 300
+        b[304..308].copy_from_slice(&1000u32.to_le_bytes());
+        assert!(
+            check_laz_chunk_table(&b)
+                .unwrap_err()
+                .contains("1000 chunks")
+        );
+        b[304..308].copy_from_slice(&3u32.to_le_bytes());
+        assert!(check_laz_chunk_table(&b).is_ok());
+        b[104] = 0; // uncompressed: not looked at
+        b[304..308].copy_from_slice(&1000u32.to_le_bytes());
+        assert!(check_laz_chunk_table(&b).is_ok());
+    }
+}

@@ -676,3 +676,57 @@ fn build_grid(
     }
     Ok(b)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header(text: &str) -> Header {
+        let split = split_header(text.as_bytes()).unwrap();
+        Parser::<Skip>::new()
+            .read_header(&mut Reader::new(split.header.as_bytes()))
+            .unwrap()
+    }
+
+    #[test]
+    fn split_header_drops_bye_and_blank_lines() {
+        let s = split_header(b"ply\r\nformat ascii 1.0\nbye\n\nbye \nend_header\n1 2 3\n").unwrap();
+        assert_eq!(s.header, "ply\nformat ascii 1.0\nend_header\n");
+        assert_eq!(s.payload, b"1 2 3\n");
+        assert!(split_header(b"ply\nformat ascii 1.0\n").is_err());
+    }
+
+    #[test]
+    fn minimum_record_sizes() {
+        let h = header(
+            "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty double x\nproperty uchar r\nelement face 1\nproperty list ushort int vertex_indices\nend_header\n",
+        );
+        let size = |e: &str| min_record_bytes(&h.elements[e], h.encoding);
+        assert_eq!(size("vertex"), 9);
+        assert_eq!(size("face"), 2);
+        assert_eq!(min_record_bytes(&h.elements["face"], Encoding::Ascii), 2);
+        // 1 vertex (9) + 1 face (2) = 11 bytes at least
+        assert!(check_sizes(&h, 11).is_ok());
+        let e = check_sizes(&h, 10).unwrap_err();
+        assert_eq!(e.element, "face");
+        assert!(e.message.contains("holds at most 0"), "{}", e.message);
+    }
+
+    #[test]
+    fn assumed_viewpoint_follows_grid_handedness() {
+        // columns along +x, rows along +y (row 0 at the bottom): viewer on +z
+        let size = GridSize { cols: 3, rows: 3 };
+        let cells: Vec<Option<P3>> = (0..9)
+            .map(|i| Some([(i % 3) as f64, (i / 3) as f64, 0.0]))
+            .collect();
+        let vp = assumed_grid_viewpoint(&cells, size);
+        let diag = (8.0f64).sqrt();
+        assert!((vp[0] - 1.0).abs() < 1e-12 && (vp[1] - 1.0).abs() < 1e-12);
+        assert!((vp[2] - 10.0 * diag).abs() < 1e-9, "{vp:?}");
+        // rows running the other way mirror the grid: viewer on -z
+        let flipped: Vec<Option<P3>> = (0..9)
+            .map(|i| Some([(i % 3) as f64, -((i / 3) as f64), 0.0]))
+            .collect();
+        assert!(assumed_grid_viewpoint(&flipped, size)[2] < 0.0);
+    }
+}
