@@ -89,6 +89,13 @@ fn hand_decode(bytes: &[u8]) -> Vec<[f32; 3]> {
         .collect()
 }
 
+/// A whole-file `ply-rs-bw` read into elements of type `E`; returns the vertex count.
+fn bw_read<E: ply_rs_bw::ply::PropertyAccess>(bytes: &[u8]) -> usize {
+    let p = ply_rs_bw::parser::Parser::<E>::new();
+    let ply = p.read_ply(&mut Cursor::new(bytes)).expect("ply");
+    black_box(ply.payload["vertex"].len())
+}
+
 fn bench(c: &mut Criterion) {
     let bytes = generate();
     let mut g = c.benchmark_group("ply_read_1M_binary_le");
@@ -97,13 +104,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(hand_decode(black_box(&bytes))).len())
     });
     g.bench_function("ply_rs_bw_typed", |b| {
-        b.iter(|| {
-            let p = ply_rs_bw::parser::Parser::<BwVertex>::new();
-            let ply = p
-                .read_ply(&mut Cursor::new(black_box(&bytes)))
-                .expect("ply");
-            black_box(ply.payload["vertex"].len())
-        })
+        b.iter(|| bw_read::<BwVertex>(black_box(&bytes)))
     });
     g.bench_function("ply_rs_typed", |b| {
         b.iter(|| {
@@ -126,13 +127,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.bench_function("ply_rs_bw_default_element", |b| {
-        b.iter(|| {
-            let p = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new();
-            let ply = p
-                .read_ply(&mut Cursor::new(black_box(&bytes)))
-                .expect("ply");
-            black_box(ply.payload["vertex"].len())
-        })
+        b.iter(|| bw_read::<ply_rs_bw::ply::DefaultElement>(black_box(&bytes)))
     });
     g.finish();
 }
