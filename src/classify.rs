@@ -1,4 +1,10 @@
 //! Irregularity and class of a characterized hole (paper eq. 13 and section 5).
+//!
+//! `I = |SI| (S_tau + S_T)`; where the context shape index is undefined (planar
+//! context, or no cluster large enough) `I = S_T`. In the paper profile the score is
+//! `I`, and a hole is an `artifact` when the score exceeds the threshold, an
+//! `opening` otherwise. A hole whose features carry a reason (too short for the
+//! windows, empty context) is `unclassified` with that reason.
 
 use serde::{Deserialize, Serialize};
 
@@ -8,7 +14,9 @@ use crate::characterize::Features;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
-    /// `artifact` when the score exceeds this.
+    /// `artifact` when the score exceeds this (default 3.1, the paper's own
+    /// threshold; provisional until calibrated on labeled data with
+    /// `lacuna calibrate`, see `docs/ALGORITHM.md`).
     pub threshold: f64,
 }
 
@@ -43,13 +51,62 @@ pub struct Classification {
     pub reason: Option<String>,
 }
 
+/// The irregularity `I = |SI| (S_tau + S_T)`, or `S_T` when `SI` is undefined;
+/// `None` when an entropy is missing.
+///
+/// ```
+/// use lacuna::characterize::Features;
+/// use lacuna::classify::irregularity;
+/// let f = Features { torsion_entropy: Some(1.0), tangent_entropy: Some(2.0),
+///                    shape_index: Some(-0.5), ..Features::default() };
+/// assert_eq!(irregularity(&f), Some(1.5));
+/// let planar = Features { shape_index: None, ..f };
+/// assert_eq!(irregularity(&planar), Some(2.0));
+/// ```
+pub fn irregularity(features: &Features) -> Option<f64> {
+    let s_t = features.tangent_entropy?;
+    let i = match features.shape_index {
+        Some(si) => si.abs() * (features.torsion_entropy? + s_t),
+        None => s_t,
+    };
+    i.is_finite().then_some(i)
+}
+
 /// Classifies one hole from its features.
+///
+/// ```
+/// use lacuna::characterize::Features;
+/// use lacuna::classify::{classify, Class, Params};
+/// let f = Features { torsion_entropy: Some(3.0), tangent_entropy: Some(2.0),
+///                    shape_index: Some(1.0), ..Features::default() };
+/// let c = classify(&f, &Params::default());
+/// assert_eq!(c.class, Class::Artifact);
+/// assert_eq!(c.score, Some(5.0));
+/// let short = Features { reason: Some("too short".into()), ..Features::default() };
+/// assert_eq!(classify(&short, &Params::default()).class, Class::Unclassified);
+/// ```
 pub fn classify(features: &Features, params: &Params) -> Classification {
-    let _ = params;
-    Classification {
+    let unclassified = |reason: String| Classification {
         class: Class::Unclassified,
         score: None,
         irregularity: None,
-        reason: features.reason.clone(),
+        reason: Some(reason),
+    };
+    if let Some(reason) = &features.reason {
+        return unclassified(reason.clone());
+    }
+    let Some(i) = irregularity(features) else {
+        return unclassified("entropies missing or not finite".into());
+    };
+    let class = if i > params.threshold {
+        Class::Artifact
+    } else {
+        Class::Opening
+    };
+    Classification {
+        class,
+        score: Some(i),
+        irregularity: Some(i),
+        reason: None,
     }
 }

@@ -4,8 +4,28 @@
 //!
 //! Every function here is a plain function over plain data; the pipeline calls
 //! [`characterize`] once per contour, from a pool of workers.
+//!
+//! * [`curve`]: weighted least-squares derivatives (eq. 7-10), torsion, tangent angle.
+//! * [`entropy`]: conditional entropy estimators (eq. 11-12).
+//! * [`context`]: context points, PCA curvature and normals, region growing (eq. 1-3,
+//!   Algorithm 1), size-weighted shape index (eq. 5).
+//! * [`shape_index`]: quadric fit, principal curvatures, Koenderink's index (eq. 4).
+//!
+//! `docs/ALGORITHM.md` walks through every step and lists where we read the paper
+//! differently from its letter.
 
+pub mod context;
+pub mod curve;
+pub mod entropy;
+pub mod shape_index;
+
+use std::num::NonZeroUsize;
+
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use serde::{Deserialize, Serialize};
+
+pub use curve::Weights;
+pub use entropy::{Estimator, Standardize};
 
 use crate::view::P3;
 
@@ -15,26 +35,192 @@ use crate::view::P3;
 pub struct Params {
     /// Half-width of the derivative window: 2q+1 contour points (default 4).
     pub q: usize,
+    /// Weights of the derivative fit (default `uniform`, as in the paper).
+    pub weights: Weights,
+    /// Gaussian weight sigma, as a fraction of the window's half arc length
+    /// (default 0.5; used only with `weights = gaussian`).
+    pub weight_sigma: f64,
+    /// History length `m` of the conditional entropy (default 2, the paper's).
+    pub history: usize,
+    /// Bin width (binned) or tolerance (ApEn, SampEn) `r`, in standardized units
+    /// (default 0.1, the paper's "10% of the standard deviation").
+    pub bin_width: f64,
+    /// Conditional-entropy estimator (default `binned`, the paper's, until the
+    /// labeled benchmark picks one).
+    pub estimator: Estimator,
+    /// Standardization before the estimator (default `mean_std`, the paper's).
+    pub standardize: Standardize,
+    /// Context radius as a multiple of the contour's median 3D point spacing
+    /// (default 8, SPEC).
+    pub context_radius_factor: f64,
+    /// Neighbours `k` of the per-point PCA, the point itself included (default 16).
+    pub pca_neighbours: usize,
+    /// Region growing: a candidate joins a cluster while the variance of the PCA
+    /// curvature `c` over the cluster stays below this (default 1e-3: `c` lies in
+    /// [0, 1/3], so clusters tolerate a spread of `c` of about 0.03, the
+    /// per-point scatter of `c` on a plane with depth noise near 0.3 of the
+    /// spacing; provisional until the benchmark decides).
+    pub beta: f64,
+    /// Growth radius of the region growing, as a multiple of the median distance
+    /// from a context point to its nearest surface neighbour (default 2: reaches
+    /// the 8-neighbourhood of a grid and the natural neighbours of scattered points).
+    pub growth_radius_factor: f64,
+    /// A cluster is planar (no shape index) when `max(|k1|, |k2|)` times its radius
+    /// (the bending angle across it, radians) is below this (default 0.05, about
+    /// 3 degrees).
+    pub flatness_tolerance: f64,
+    /// Clusters with fewer points are dropped (default 6, SPEC; also the minimum
+    /// that determines a quadric).
+    pub min_cluster_size: usize,
+    /// Contours with fewer points are unclassified (default 12, the SPEC's
+    /// `--min-contour`); the effective minimum is
+    /// `max(2q + 1, history + 2, min_contour_points)`.
+    pub min_contour_points: usize,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { q: 4 }
+        Params {
+            q: 4,
+            weights: Weights::Uniform,
+            weight_sigma: 0.5,
+            history: 2,
+            bin_width: 0.1,
+            estimator: Estimator::Binned,
+            standardize: Standardize::MeanStd,
+            context_radius_factor: 8.0,
+            pca_neighbours: 16,
+            beta: 1e-3,
+            growth_radius_factor: 2.0,
+            flatness_tolerance: 0.05,
+            min_cluster_size: 6,
+            min_contour_points: 12,
+        }
     }
+}
+
+impl Params {
+    /// The fewest contour points that can be characterized:
+    /// `max(2q + 1, history + 2, min_contour_points)`.
+    pub fn min_points(&self) -> usize {
+        (2 * self.q + 1)
+            .max(self.history + 2)
+            .max(self.min_contour_points)
+    }
+
+    /// The entropy settings these parameters describe.
+    pub fn entropy(&self) -> entropy::EntropyConfig {
+        entropy::EntropyConfig {
+            estimator: self.estimator,
+            standardize: self.standardize,
+            m: self.history,
+            r: self.bin_width,
+        }
+    }
+
+    /// The derivative weighting these parameters describe.
+    pub fn weighting(&self) -> curve::Weighting {
+        curve::Weighting {
+            weights: self.weights,
+            sigma: self.weight_sigma,
+        }
+    }
+}
+
+/// A neighbour found by a [`Surface`] query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Neighbour {
+    /// Index into [`Surface::points`].
+    pub index: usize,
+    /// Squared distance to the query point.
+    pub distance_sq: f64,
 }
 
 /// The kept surface of one view, indexed for radius and k-nearest queries.
 /// Built once per view and shared (read-only) by every contour of that view.
-#[derive(Debug)]
 pub struct Surface {
-    /// Kept-surface points, in the input's frame.
+    /// Kept-surface points, in the input's frame (non-finite points are dropped by
+    /// [`Surface::new`]).
     pub points: Vec<P3>,
+    tree: Option<ImmutableKdTree<f64, 3>>,
+}
+
+impl std::fmt::Debug for Surface {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Surface")
+            .field("points", &self.points.len())
+            .finish()
+    }
 }
 
 impl Surface {
-    /// Indexes `points`.
+    /// Indexes `points` in a k-d tree (non-finite points are dropped first).
+    ///
+    /// ```
+    /// use lacuna::characterize::Surface;
+    /// let s = Surface::new(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [f64::NAN, 0.0, 0.0]]);
+    /// assert_eq!(s.points.len(), 2);
+    /// assert_eq!(s.within([0.1, 0.0, 0.0], 0.5), vec![0]);
+    /// assert_eq!(s.nearest([0.9, 0.0, 0.0], 1)[0].index, 1);
+    /// ```
     pub fn new(points: Vec<P3>) -> Surface {
-        Surface { points }
+        let points: Vec<P3> = points
+            .into_iter()
+            .filter(|p| p.iter().all(|v| v.is_finite()))
+            .collect();
+        let tree = if points.is_empty() {
+            None
+        } else {
+            ImmutableKdTree::new_from_slice(&points).ok()
+        };
+        Surface { points, tree }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Indices of the points within `radius` of `p` (inclusive), unordered.
+    pub fn within(&self, p: P3, radius: f64) -> Vec<usize> {
+        let Some(tree) = &self.tree else {
+            return Vec::new();
+        };
+        let valid = radius >= 0.0 && radius.is_finite() && p.iter().all(|v| v.is_finite());
+        if !valid {
+            return Vec::new();
+        }
+        tree.query(&p)
+            .within::<SquaredEuclidean<f64>>(radius * radius)
+            .unsorted()
+            .execute()
+            .into_iter()
+            .map(|r| r.item as usize)
+            .collect()
+    }
+
+    /// The `k` nearest points to `p`, nearest first.
+    pub fn nearest(&self, p: P3, k: usize) -> Vec<Neighbour> {
+        let (Some(tree), Some(k)) = (&self.tree, NonZeroUsize::new(k)) else {
+            return Vec::new();
+        };
+        if !p.iter().all(|v| v.is_finite()) {
+            return Vec::new();
+        }
+        tree.query(&p)
+            .nearest_n::<SquaredEuclidean<f64>>(k)
+            .execute()
+            .into_iter()
+            .map(|r| Neighbour {
+                index: r.item as usize,
+                distance_sq: r.distance,
+            })
+            .collect()
     }
 }
 
@@ -47,15 +233,78 @@ pub struct Features {
     pub tangent_entropy: Option<f64>,
     /// Size-weighted context shape index `SI` (eq. 5); `None` when undefined.
     pub shape_index: Option<f64>,
-    /// Why the contour could not be characterized (too short, ...).
+    /// Why the contour could not be characterized (too short, empty context, ...).
     pub reason: Option<String>,
+    /// Number of contour points.
+    pub contour_points: usize,
+    /// Median 3D distance between successive contour points.
+    pub median_spacing: f64,
+    /// Context radius used (scene units).
+    pub context_radius: f64,
+    /// Number of surface points in the context.
+    pub context_points: usize,
+    /// Number of kept clusters (at least `min_cluster_size` points).
+    pub clusters: usize,
+    /// Number of kept clusters with a shape index (neither planar nor undetermined).
+    pub shaped_clusters: usize,
+    /// Median absolute torsion along the contour (1/scene units), for diagnosis.
+    pub median_abs_torsion: Option<f64>,
 }
 
 /// Characterizes one closed contour (`contour[i]` to `contour[i+1]`, cyclic).
+///
+/// ```
+/// use lacuna::characterize::{characterize, Params, Surface};
+/// let contour: Vec<[f64; 3]> = (0..60)
+///     .map(|i| { let t = i as f64 * std::f64::consts::TAU / 60.0; [t.cos(), t.sin(), 5.0] })
+///     .collect();
+/// let f = characterize(&contour, &Surface::new(Vec::new()), [0.0; 3], &Params::default());
+/// assert!(f.tangent_entropy.is_some());
+/// assert!(f.reason.is_some()); // no surface around it
+/// ```
 pub fn characterize(contour: &[P3], surface: &Surface, viewpoint: P3, params: &Params) -> Features {
-    let _ = (contour, surface, viewpoint, params);
-    Features {
-        reason: Some("characterization not implemented yet".into()),
+    let n = contour.len();
+    let mut f = Features {
+        contour_points: n,
         ..Features::default()
+    };
+    if !contour.iter().flatten().all(|v| v.is_finite()) {
+        f.reason = Some("contour has non-finite coordinates".into());
+        return f;
     }
+    let min = params.min_points();
+    if n < min {
+        f.reason = Some(format!(
+            "contour has {n} points; the derivative and entropy windows need at least {min}"
+        ));
+        return f;
+    }
+    let derivs = curve::derivatives_cyclic(contour, params.q, params.weighting());
+    let tau: Vec<f64> = derivs.iter().map(curve::torsion).collect();
+    let theta = curve::tangent_angles(&derivs);
+    let cfg = params.entropy();
+    f.torsion_entropy = Some(entropy::conditional_entropy(&tau, &cfg));
+    f.tangent_entropy = Some(entropy::conditional_entropy(&theta, &cfg));
+    let mut abs_tau: Vec<f64> = tau.iter().map(|t| t.abs()).collect();
+    abs_tau.sort_by(f64::total_cmp);
+    f.median_abs_torsion = abs_tau.get(n / 2).copied();
+
+    let ctx = context::analyze_context(contour, surface, viewpoint, params);
+    f.median_spacing = context::median_spacing(contour);
+    f.context_radius = ctx.radius;
+    f.context_points = ctx.points.len();
+    f.clusters = ctx.clusters.len();
+    f.shaped_clusters = ctx
+        .clusters
+        .iter()
+        .filter(|c| c.shape_index.is_some())
+        .count();
+    f.shape_index = ctx.shape_index;
+    if ctx.points.is_empty() {
+        f.reason = Some(format!(
+            "no kept surface points within the context radius {:.3e}",
+            ctx.radius
+        ));
+    }
+    f
 }

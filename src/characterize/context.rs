@@ -1,0 +1,389 @@
+//! The context of a hole (paper section 3, SPEC steps 1-5): the kept-surface points
+//! near its contour, their PCA curvature and normal (eq. 1-3), the region growing of
+//! Algorithm 1, and the size-weighted shape index of the clusters (eq. 5).
+//!
+//! * Context: the surface points within `context_radius_factor x` (median contour
+//!   spacing) of any contour point.
+//! * PCA: the `pca_neighbours` nearest surface points (the point itself included),
+//!   covariance with `n - 1` (eq. 1), eigenvalues `l0 <= l1 <= l2`,
+//!   `c = l0 / (l0 + l1 + l2)` (eq. 3, read with the right indices), normal = the
+//!   eigenvector of `l0` turned toward the viewpoint.
+//! * Growth radius: `growth_radius_factor x` the median distance from a context
+//!   point to its nearest other surface point (a spacing measured on the surface,
+//!   available from the PCA query); the median contour spacing stands in when that
+//!   is 0.
+//! * Region growing: the seed is the lowest-index unclustered context point; the
+//!   cluster's members are expanded breadth-first in index order through their
+//!   growth-radius neighbourhoods (context points only); a candidate joins when the
+//!   variance of `c` over the cluster with it stays below `beta`, otherwise it is
+//!   left for a later cluster. Clusters under `min_cluster_size` points are dropped.
+//! * Shape: per cluster, the local frame at the member nearest the centroid with the
+//!   cluster's PCA normal (toward the viewpoint), a quadric height field, `k1 >= k2`,
+//!   and the shape index (see [`super::shape_index`]); planar when
+//!   `max(|k1|, |k2|) x radius < flatness_tolerance`.
+//! * `SI = sum |C_i| s_i / sum |C_i|` over the clusters that have a shape index.
+
+use std::collections::VecDeque;
+
+use nalgebra::{Matrix3, SymmetricEigen};
+
+use super::curve::{dot, norm};
+use super::shape_index::{Frame, PatchShape, patch_shape};
+use super::{Params, Surface};
+use crate::view::P3;
+
+/// PCA of a neighbourhood (eq. 1-3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pca {
+    /// Centroid (eq. 2).
+    pub centroid: P3,
+    /// Eigenvalues of the covariance, ascending: `l0 <= l1 <= l2`.
+    pub eigenvalues: [f64; 3],
+    /// Unit eigenvector of `l0`, turned toward the viewpoint.
+    pub normal: P3,
+    /// Surface variation `c = l0 / (l0 + l1 + l2)` (0 when the sum is 0).
+    pub curvature: f64,
+}
+
+/// PCA of `points` with covariance normalized by `n - 1` (eq. 1); the normal is
+/// oriented so that it points from the centroid toward `viewpoint`. `None` for an
+/// empty set.
+///
+/// ```
+/// use lacuna::characterize::context::pca;
+/// let pts = [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 1.0]];
+/// let p = pca(&pts, [0.0, 0.0, 0.0]).unwrap();
+/// assert!(p.curvature.abs() < 1e-12);
+/// assert!((p.normal[2] + 1.0).abs() < 1e-12); // toward the viewpoint at the origin
+/// ```
+pub fn pca(points: &[P3], viewpoint: P3) -> Option<Pca> {
+    if points.is_empty() {
+        return None;
+    }
+    let n = points.len() as f64;
+    let mut c = [0.0; 3];
+    for p in points {
+        for k in 0..3 {
+            c[k] += p[k] / n;
+        }
+    }
+    let mut cov = Matrix3::<f64>::zeros();
+    for p in points {
+        let d = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
+        for r in 0..3 {
+            for s in 0..3 {
+                cov[(r, s)] += d[r] * d[s];
+            }
+        }
+    }
+    if points.len() > 1 {
+        cov /= n - 1.0;
+    }
+    let eig = SymmetricEigen::new(cov);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let ev = order.map(|i| eig.eigenvalues[i].max(0.0));
+    let v = eig.eigenvectors.column(order[0]);
+    let mut normal = [v[0], v[1], v[2]];
+    let to_view = [
+        viewpoint[0] - c[0],
+        viewpoint[1] - c[1],
+        viewpoint[2] - c[2],
+    ];
+    if dot(normal, to_view) < 0.0 {
+        normal = [-normal[0], -normal[1], -normal[2]];
+    }
+    let sum = ev[0] + ev[1] + ev[2];
+    let curvature = if sum > 0.0 { ev[0] / sum } else { 0.0 };
+    let ok = normal.iter().chain(ev.iter()).all(|x| x.is_finite()) && norm(normal) > 0.5;
+    let normal = if ok { normal } else { [0.0, 0.0, 1.0] };
+    Some(Pca {
+        centroid: c,
+        eigenvalues: ev,
+        normal,
+        curvature: if curvature.is_finite() {
+            curvature
+        } else {
+            0.0
+        },
+    })
+}
+
+/// One cluster of context points and its shape.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cluster {
+    /// Surface indices of the members, in the order they joined.
+    pub members: Vec<usize>,
+    /// Mean PCA curvature `c` of the members.
+    pub mean_curvature: f64,
+    /// Variance of `c` over the members.
+    pub curvature_variance: f64,
+    /// Frame origin: the member nearest the centroid.
+    pub origin: P3,
+    /// Cluster PCA normal, toward the viewpoint.
+    pub normal: P3,
+    /// Fitted shape; `None` when the quadric is undetermined.
+    pub shape: Option<PatchShape>,
+    /// Whether the cluster counts as planar (bending below the flatness tolerance).
+    pub planar: bool,
+    /// Shape index; `None` when planar or undetermined.
+    pub shape_index: Option<f64>,
+}
+
+/// Everything the context analysis measured for one contour.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ContextAnalysis {
+    /// Surface indices of the context points, ascending.
+    pub points: Vec<usize>,
+    /// PCA curvature `c` of each context point (same order as `points`).
+    pub curvature: Vec<f64>,
+    /// Context radius used (scene units).
+    pub radius: f64,
+    /// Growth radius used by the region growing (scene units).
+    pub growth_radius: f64,
+    /// Kept clusters (at least `min_cluster_size` points).
+    pub clusters: Vec<Cluster>,
+    /// Size-weighted shape index over the clusters that have one (eq. 5).
+    pub shape_index: Option<f64>,
+}
+
+/// Median of the distances between successive contour points (cyclic); 0 for
+/// fewer than two points.
+pub fn median_spacing(contour: &[P3]) -> f64 {
+    let n = contour.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let mut d: Vec<f64> = (0..n)
+        .map(|i| {
+            let (a, b) = (contour[i], contour[(i + 1) % n]);
+            norm([a[0] - b[0], a[1] - b[1], a[2] - b[2]])
+        })
+        .filter(|v| v.is_finite())
+        .collect();
+    median(&mut d)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+/// Surface indices within `radius` of any contour point, ascending, no repeats.
+pub fn context_points(contour: &[P3], surface: &Surface, radius: f64) -> Vec<usize> {
+    let mut out = Vec::new();
+    for p in contour {
+        out.extend(surface.within(*p, radius));
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// Running mean and variance (Welford), population variance.
+#[derive(Debug, Clone, Copy, Default)]
+struct Running {
+    count: f64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Running {
+    fn push(&self, x: f64) -> Running {
+        let count = self.count + 1.0;
+        let delta = x - self.mean;
+        let mean = self.mean + delta / count;
+        let m2 = self.m2 + delta * (x - mean);
+        Running { count, mean, m2 }
+    }
+    fn variance(&self) -> f64 {
+        if self.count > 0.0 {
+            (self.m2 / self.count).max(0.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Region growing (Algorithm 1) over the context points `points` (surface
+/// indices, ascending) with per-point curvature `curvature`: returns the clusters
+/// as lists of surface indices, all sizes (the caller drops the small ones).
+pub fn grow_regions(
+    surface: &Surface,
+    points: &[usize],
+    curvature: &[f64],
+    growth_radius: f64,
+    beta: f64,
+) -> Vec<Vec<usize>> {
+    let mut assigned = vec![false; points.len()];
+    let mut clusters = Vec::new();
+    let mut queue = VecDeque::new();
+    for seed in 0..points.len() {
+        if assigned[seed] {
+            continue;
+        }
+        assigned[seed] = true;
+        let mut stats = Running::default().push(curvature[seed]);
+        let mut members = vec![points[seed]];
+        queue.clear();
+        queue.push_back(seed);
+        while let Some(cur) = queue.pop_front() {
+            let mut nbrs = surface.within(surface.points[points[cur]], growth_radius);
+            nbrs.sort_unstable();
+            for nb in nbrs {
+                let Ok(j) = points.binary_search(&nb) else {
+                    continue;
+                };
+                if assigned[j] {
+                    continue;
+                }
+                let next = stats.push(curvature[j]);
+                if next.variance() < beta {
+                    stats = next;
+                    assigned[j] = true;
+                    members.push(points[j]);
+                    queue.push_back(j);
+                }
+            }
+        }
+        clusters.push(members);
+    }
+    clusters
+}
+
+/// Shape of one cluster (surface indices `members`).
+fn cluster_shape(
+    surface: &Surface,
+    members: Vec<usize>,
+    curvature_of: impl Fn(usize) -> f64,
+    viewpoint: P3,
+    params: &Params,
+) -> Cluster {
+    let pts: Vec<P3> = members.iter().map(|&i| surface.points[i]).collect();
+    let stats = members
+        .iter()
+        .fold(Running::default(), |s, &i| s.push(curvature_of(i)));
+    let p = pca(&pts, viewpoint).unwrap_or(Pca {
+        centroid: [0.0; 3],
+        eigenvalues: [0.0; 3],
+        normal: [0.0, 0.0, 1.0],
+        curvature: 0.0,
+    });
+    let dist_sq = |a: P3| {
+        let d = [
+            a[0] - p.centroid[0],
+            a[1] - p.centroid[1],
+            a[2] - p.centroid[2],
+        ];
+        dot(d, d)
+    };
+    let origin = pts
+        .iter()
+        .copied()
+        .min_by(|a, b| dist_sq(*a).total_cmp(&dist_sq(*b)))
+        .unwrap_or(p.centroid);
+    let frame = Frame::new(origin, p.normal);
+    let shape = patch_shape(&pts, &frame);
+    let planar = shape.is_some_and(|s| s.bending < params.flatness_tolerance);
+    let shape_index = match shape {
+        Some(s) if !planar => Some(s.curvatures.shape_index()),
+        _ => None,
+    };
+    Cluster {
+        members,
+        mean_curvature: stats.mean,
+        curvature_variance: stats.variance(),
+        origin,
+        normal: p.normal,
+        shape,
+        planar,
+        shape_index,
+    }
+}
+
+/// The whole context analysis of one contour (steps 1-5).
+///
+/// ```
+/// use lacuna::characterize::{context::analyze_context, Params, Surface};
+/// // A plane z = 1 seen from the origin, a hole of radius 0.2 in it.
+/// let mut pts = Vec::new();
+/// for i in -40..=40 {
+///     for j in -40..=40 {
+///         let (x, y) = (i as f64 * 0.01, j as f64 * 0.01);
+///         if x * x + y * y >= 0.04 { pts.push([x, y, 1.0]); }
+///     }
+/// }
+/// let contour: Vec<[f64; 3]> = (0..120)
+///     .map(|i| { let t = i as f64 * std::f64::consts::TAU / 120.0; [0.2 * t.cos(), 0.2 * t.sin(), 1.0] })
+///     .collect();
+/// let a = analyze_context(&contour, &Surface::new(pts), [0.0; 3], &Params::default());
+/// assert!(!a.points.is_empty() && !a.clusters.is_empty());
+/// assert_eq!(a.shape_index, None); // planar
+/// ```
+pub fn analyze_context(
+    contour: &[P3],
+    surface: &Surface,
+    viewpoint: P3,
+    params: &Params,
+) -> ContextAnalysis {
+    let spacing = median_spacing(contour);
+    let radius = params.context_radius_factor * spacing;
+    let points = context_points(contour, surface, radius);
+    if points.is_empty() {
+        return ContextAnalysis {
+            radius,
+            ..ContextAnalysis::default()
+        };
+    }
+    let k = params.pca_neighbours.max(1);
+    let mut nn_dist = Vec::with_capacity(points.len());
+    let mut nbr_pts = Vec::with_capacity(k);
+    let curvature: Vec<f64> = points
+        .iter()
+        .map(|&i| {
+            let p = surface.points[i];
+            let nbrs = surface.nearest(p, k);
+            if let Some(second) = nbrs.get(1) {
+                nn_dist.push(second.distance_sq.sqrt());
+            }
+            nbr_pts.clear();
+            nbr_pts.extend(nbrs.iter().map(|n| surface.points[n.index]));
+            pca(&nbr_pts, viewpoint).map_or(0.0, |p| p.curvature)
+        })
+        .collect();
+    let surface_spacing = median(&mut nn_dist);
+    let base = if surface_spacing > 0.0 {
+        surface_spacing
+    } else {
+        spacing
+    };
+    let growth_radius = params.growth_radius_factor * base;
+    let groups = grow_regions(surface, &points, &curvature, growth_radius, params.beta);
+    let curvature_of = |i: usize| points.binary_search(&i).map_or(0.0, |j| curvature[j]);
+    let clusters: Vec<Cluster> = groups
+        .into_iter()
+        .filter(|g| g.len() >= params.min_cluster_size.max(1))
+        .map(|g| cluster_shape(surface, g, curvature_of, viewpoint, params))
+        .collect();
+    let (num, den) = clusters
+        .iter()
+        .filter_map(|c| c.shape_index.map(|s| (c.members.len() as f64, s)))
+        .fold((0.0, 0.0), |(n, d), (w, s)| (n + w * s, d + w));
+    let shape_index = (den > 0.0).then(|| num / den);
+    ContextAnalysis {
+        points,
+        curvature,
+        radius,
+        growth_radius,
+        clusters,
+        shape_index,
+    }
+}
