@@ -27,7 +27,31 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Detect and classify the holes of range views (PLY, EXR, LAS/LAZ).
-    Detect(DetectArgs),
+    Detect(Box<DetectArgs>),
+    /// Choose the class threshold from JSON reports and a labels file.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Args)]
+struct CalibrateArgs {
+    /// JSON reports written by `detect --report` (one object or JSON Lines each).
+    #[arg(required = true, value_name = "REPORT")]
+    reports: Vec<PathBuf>,
+
+    /// Labels: TSV with the header `input<TAB>view<TAB>hole<TAB>label`, label
+    /// `artifact` or `opening`, view empty for a file's only view.
+    #[arg(long, value_name = "FILE")]
+    labels: PathBuf,
+
+    /// Save the parameters with the chosen threshold as a JSON config for
+    /// `detect --config`; the other parameters come from --config, else from the
+    /// first report's `params`.
+    #[arg(long, value_name = "FILE")]
+    write_config: Option<PathBuf>,
+
+    /// Base config for --write-config [default: the first report's params].
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
 }
 
 fn dflt(what: &str, value: impl std::fmt::Display) -> String {
@@ -168,6 +192,83 @@ struct DetectArgs {
     /// [default: longest].
     #[arg(long, value_name = "longest|none", help_heading = "Detection")]
     outer: Option<String>,
+
+    // ---- characterization ----
+    #[arg(long, help_heading = "Characterization",
+          help = dflt("derivative window half-width: 2q+1 contour points", defaults().characterize.q))]
+    q: Option<usize>,
+
+    #[arg(long, value_name = "uniform|gaussian", help_heading = "Characterization",
+          help = dflt("weights of the derivative fit", "uniform"))]
+    weights: Option<String>,
+
+    #[arg(long, help_heading = "Characterization",
+          help = dflt("Gaussian weight sigma, fraction of the window's half arc length", defaults().characterize.weight_sigma))]
+    weight_sigma: Option<f64>,
+
+    #[arg(long, value_name = "M", help_heading = "Characterization",
+          help = dflt("history length m of the conditional entropy", defaults().characterize.history))]
+    history: Option<usize>,
+
+    #[arg(long, value_name = "R", help_heading = "Characterization",
+          help = dflt("bin width (binned) or tolerance (apen, sampen) r, in standard deviations", defaults().characterize.bin_width))]
+    bin_width: Option<f64>,
+
+    #[arg(long, value_name = "binned|apen|sampen", help_heading = "Characterization",
+          help = dflt("conditional-entropy estimator", "binned"))]
+    estimator: Option<String>,
+
+    #[arg(long, value_name = "mean_std|median_mad|rank", help_heading = "Characterization",
+          help = dflt("standardization before the estimator", "mean_std"))]
+    standardize: Option<String>,
+
+    #[arg(long, value_name = "FACTOR", help_heading = "Characterization",
+          help = dflt("context radius, in median contour spacings", defaults().characterize.context_radius_factor))]
+    context_radius: Option<f64>,
+
+    #[arg(long, value_name = "K", help_heading = "Characterization",
+          help = dflt("neighbours of the per-point PCA (normals, curvature)", defaults().characterize.pca_neighbours))]
+    pca_neighbours: Option<usize>,
+
+    #[arg(long, help_heading = "Characterization",
+          help = dflt("region growing: variance limit of the PCA curvature in a cluster", defaults().characterize.beta))]
+    beta: Option<f64>,
+
+    #[arg(long, value_name = "FACTOR", help_heading = "Characterization",
+          help = dflt("region growing radius, in median nearest-neighbour distances", defaults().characterize.growth_radius_factor))]
+    growth_radius: Option<f64>,
+
+    #[arg(long, help_heading = "Characterization",
+          help = dflt("a cluster bending less than this (radians) is planar, without shape index", defaults().characterize.flatness_tolerance))]
+    flatness: Option<f64>,
+
+    #[arg(long, help_heading = "Characterization",
+          help = dflt("clusters with fewer points are dropped", defaults().characterize.min_cluster_size))]
+    min_cluster: Option<usize>,
+
+    #[arg(long, help_heading = "Characterization",
+          help = dflt("contours with fewer points are unclassified (at least 2q+1 and m+2)", defaults().characterize.min_contour_points))]
+    min_points: Option<usize>,
+
+    #[arg(long, help_heading = "Characterization",
+          help = dflt("artifact when the score exceeds this (the paper's 3.1, until calibrated)", defaults().classify.threshold))]
+    threshold: Option<f64>,
+}
+
+fn set<T>(slot: &mut T, value: Option<T>) {
+    if let Some(v) = value {
+        *slot = v;
+    }
+}
+
+fn parse_opt<T: std::str::FromStr>(flag: &str, value: &Option<String>) -> Result<Option<T>>
+where
+    T::Err: std::fmt::Display,
+{
+    value
+        .as_deref()
+        .map(|s| s.parse::<T>().map_err(|e| anyhow::anyhow!("--{flag}: {e}")))
+        .transpose()
 }
 
 fn parse_viewpoint(s: &str) -> Result<[f64; 3]> {
@@ -264,6 +365,25 @@ fn build_config(a: &DetectArgs) -> Result<Config> {
             other => bail!("--outer takes longest or none, got '{other}'"),
         };
     }
+    let ch = &mut c.characterize;
+    set(&mut ch.q, a.q);
+    set(&mut ch.weights, parse_opt("weights", &a.weights)?);
+    set(&mut ch.weight_sigma, a.weight_sigma);
+    set(&mut ch.history, a.history);
+    set(&mut ch.bin_width, a.bin_width);
+    set(&mut ch.estimator, parse_opt("estimator", &a.estimator)?);
+    set(
+        &mut ch.standardize,
+        parse_opt("standardize", &a.standardize)?,
+    );
+    set(&mut ch.context_radius_factor, a.context_radius);
+    set(&mut ch.pca_neighbours, a.pca_neighbours);
+    set(&mut ch.beta, a.beta);
+    set(&mut ch.growth_radius_factor, a.growth_radius);
+    set(&mut ch.flatness_tolerance, a.flatness);
+    set(&mut ch.min_cluster_size, a.min_cluster);
+    set(&mut ch.min_contour_points, a.min_points);
+    set(&mut c.classify.threshold, a.threshold);
     c.validate()?;
     Ok(c)
 }
@@ -333,10 +453,71 @@ fn detect(a: &DetectArgs) -> Result<ExitCode> {
     })
 }
 
+fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
+    use lacuna::calibrate::{calibrate, join_labels, parse_labels};
+    let labels_text =
+        std::fs::read_to_string(&a.labels).with_context(|| format!("{}", a.labels.display()))?;
+    let labels = parse_labels(&labels_text).with_context(|| format!("{}", a.labels.display()))?;
+    let mut reports = Vec::new();
+    for p in &a.reports {
+        let text = std::fs::read_to_string(p).with_context(|| format!("{}", p.display()))?;
+        let parsed = lacuna::io::report::parse_reports(&text)
+            .with_context(|| format!("{}: not a lacuna JSON report", p.display()))?;
+        reports.extend(parsed);
+    }
+    let joined = join_labels(&labels, &reports)?;
+    for l in &joined.unmatched {
+        eprintln!(
+            "warning: label matches no hole: {} view {:?} hole {}",
+            l.input, l.view, l.hole
+        );
+    }
+    if !joined.unscored.is_empty() {
+        eprintln!(
+            "note: {} labelled holes are unclassified (no score) and left out",
+            joined.unscored.len()
+        );
+    }
+    let cal = calibrate(&joined.samples)?;
+    let c = &cal.confusion;
+    println!("threshold {} ({:?})", cal.threshold, cal.rule);
+    println!("ROC AUC {:.4}", cal.auc);
+    println!("balanced accuracy {:.4}", cal.balanced_accuracy);
+    println!("{} artifacts, {} openings", cal.artifacts, cal.openings);
+    println!("                 called artifact  called opening");
+    println!(
+        "artifact         {:>15}  {:>14}",
+        c.true_positives, c.false_negatives
+    );
+    println!(
+        "opening          {:>15}  {:>14}",
+        c.false_positives, c.true_negatives
+    );
+    if let Some(out) = &a.write_config {
+        let mut config = match &a.config {
+            Some(p) => Config::from_file(p)?,
+            None => reports
+                .iter()
+                .find_map(|r| r.get("params"))
+                .map(|p| serde_json::from_value::<Config>(p.clone()))
+                .transpose()
+                .context("the first report's params are not a lacuna config")?
+                .unwrap_or_default(),
+        };
+        config.classify.threshold = cal.threshold;
+        let mut bytes = serde_json::to_vec_pretty(&config)?;
+        bytes.push(b'\n');
+        lacuna::io::atomic::write_atomic(&Target::Path(out.clone()), &bytes)?;
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Detect(a) => detect(a),
+        Command::Calibrate(a) => calibrate(a),
     };
     match result {
         Ok(code) => code,

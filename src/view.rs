@@ -307,7 +307,11 @@ impl ViewBuilder {
     pub fn push(&mut self, p: P3) -> bool {
         let ok = self.is_valid(&p);
         if let Some(r) = &mut self.remap {
-            r.push(if ok { self.points.len() as u32 } else { DROPPED });
+            r.push(if ok {
+                self.points.len() as u32
+            } else {
+                DROPPED
+            });
         }
         if ok {
             self.points.push(p);
@@ -358,7 +362,10 @@ impl ViewBuilder {
             kept[0] = first;
             kept[1] = map(w[0]);
             kept[2] = map(w[1]);
-            if kept.contains(&DROPPED) || kept[0] == kept[1] || kept[1] == kept[2] || kept[0] == kept[2]
+            if kept.contains(&DROPPED)
+                || kept[0] == kept[1]
+                || kept[1] == kept[2]
+                || kept[0] == kept[2]
             {
                 self.dropped_faces += 1;
             } else {
@@ -438,7 +445,10 @@ mod tests {
         b.push_face(1, &[0, 1, 2]).unwrap();
         b.push_face(2, &[0, 2, 2, 3]).unwrap(); // quad with a repeated vertex
         let err = b.push_face(3, &[0, 2, 9]).unwrap_err();
-        assert!(matches!(err, ViewError::FaceIndexOutOfRange { vertex: 9, .. }));
+        assert!(matches!(
+            err,
+            ViewError::FaceIndexOutOfRange { vertex: 9, .. }
+        ));
         let v = b.finish().unwrap();
         assert_eq!(v.faces.as_ref().unwrap(), &vec![[0, 1, 2], [0, 1, 2]]);
         assert_eq!(v.dropped_faces, 2);

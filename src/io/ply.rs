@@ -184,6 +184,41 @@ struct Body<'a> {
     encoding: Encoding,
 }
 
+/// Parses an ascii record of scalar properties with Rust's number syntax, which
+/// accepts `nan`, `inf` and `-inf`. `None` when the record has lists, the wrong
+/// number of tokens, or a token that is not a number.
+fn ascii_non_finite<E: PropertyAccess>(line: &str, def: &ElementDef) -> Option<E> {
+    let tokens: Vec<&str> = line.split_whitespace().collect();
+    if tokens.len() != def.properties.len()
+        || !tokens
+            .iter()
+            .any(|t| t.bytes().any(|b| b.is_ascii_alphabetic()))
+    {
+        return None;
+    }
+    let mut e = E::new();
+    for ((name, prop), tok) in def.properties.iter().zip(tokens) {
+        let PropertyType::Scalar(t) = &prop.data_type else {
+            return None;
+        };
+        let name = name.as_str();
+        let result = match t {
+            ScalarType::Float => e.set_float(name, tok.parse().ok()?),
+            ScalarType::Double => e.set_double(name, tok.parse().ok()?),
+            ScalarType::Char => e.set_char(name, tok.parse().ok()?),
+            ScalarType::UChar => e.set_uchar(name, tok.parse().ok()?),
+            ScalarType::Short => e.set_short(name, tok.parse().ok()?),
+            ScalarType::UShort => e.set_ushort(name, tok.parse().ok()?),
+            ScalarType::Int => e.set_int(name, tok.parse().ok()?),
+            ScalarType::UInt => e.set_uint(name, tok.parse().ok()?),
+        };
+        if result == PropertyAccessResult::UnsupportedType {
+            return None;
+        }
+    }
+    Some(e)
+}
+
 impl Body<'_> {
     fn next<E: PropertyAccess>(
         &mut self,
@@ -206,9 +241,12 @@ impl Body<'_> {
                 self.pos += skip + len;
                 let line = std::str::from_utf8(&rest[..len])
                     .map_err(|_| "record is not text".to_string())?;
-                parser
-                    .read_ascii_element(line, def)
-                    .map_err(|e| format!("bad record '{}': {}", line.trim(), one_line(e)))
+                parser.read_ascii_element(line, def).or_else(|e| {
+                    // ply-rs's grammar has no `nan` or `inf`; such records hold
+                    // invalid returns, to be dropped and counted, not errors.
+                    ascii_non_finite(line, def)
+                        .ok_or_else(|| format!("bad record '{}': {}", line.trim(), one_line(e)))
+                })
             }
             Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
                 let mut cursor = rest;

@@ -203,3 +203,13 @@ pub fn encode_failure(input: &str, error: &str) -> Vec<u8> {
     out.push(b'\n');
     out
 }
+
+/// Parses report text: one JSON object (pretty or not) or JSON Lines. Lines with
+/// an `error` field (failed inputs) are kept; callers skip what they cannot use.
+pub fn parse_reports(text: &str) -> Result<Vec<serde_json::Value>, serde_json::Error> {
+    let mut out = Vec::new();
+    for v in serde_json::Deserializer::from_str(text).into_iter::<serde_json::Value>() {
+        out.push(v?);
+    }
+    Ok(out)
+}

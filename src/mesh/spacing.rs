@@ -13,7 +13,8 @@ pub const MAX_K: usize = 8;
 ///
 /// ```
 /// use lacuna::view::{InputKind, ViewBuilder};
-/// let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0, 0.0, 0.0]);
+/// // LAS views are triangulated in plan view (x, y), so 2D lengths are plain.
+/// let mut b = ViewBuilder::new(InputKind::Las, [0.0, 0.0, 0.0]);
 /// for (x, y) in [(0.0, 0.0), (1.0, 0.0), (0.0, 2.0)] { b.push([x, y, 1.0]); }
 /// let m = lacuna::mesh::triangulate(&b.finish().unwrap(), &Default::default()).unwrap();
 /// let h = lacuna::mesh::spacing::local_spacing(&m, 2);

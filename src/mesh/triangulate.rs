@@ -143,6 +143,12 @@ pub fn triangulate(view: &RangeView, params: &Params) -> Result<TriMesh, Triangu
             unprojectable: projected.unprojectable,
         });
     }
+    if nearly_collinear(&vertices) {
+        return Err(TriangulateError::Collinear {
+            points: projected_count,
+            projection,
+        });
+    }
     let dt = DelaunayTriangulation::<Vertex>::bulk_load(vertices)
         .map_err(|e| TriangulateError::Spade(format!("{e:?}")))?;
     let duplicates = projected_count - dt.num_vertices();
@@ -178,6 +184,32 @@ pub fn triangulate(view: &RangeView, params: &Params) -> Result<TriMesh, Triangu
         from_mesh: false,
         nonmanifold_edges: 0,
     })
+}
+
+/// Whether the points lie on one line up to rounding: the spread across the
+/// principal axis is below 1e-9 of the spread along it. (spade's exact predicates
+/// would otherwise triangulate the rounding noise of a projected line.)
+fn nearly_collinear(vertices: &[Vertex]) -> bool {
+    let n = vertices.len() as f64;
+    let (mut mx, mut my) = (0.0, 0.0);
+    for v in vertices {
+        mx += v.position.x;
+        my += v.position.y;
+    }
+    let (mx, my) = (mx / n, my / n);
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for v in vertices {
+        let (dx, dy) = (v.position.x - mx, v.position.y - my);
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    // Eigenvalues of the 2x2 scatter matrix.
+    let half_trace = 0.5 * (sxx + syy);
+    let det = sxx * syy - sxy * sxy;
+    let disc = (half_trace * half_trace - det).max(0.0).sqrt();
+    let (large, small) = (half_trace + disc, (half_trace - disc).max(0.0));
+    large == 0.0 || small <= 1e-18 * large
 }
 
 fn from_faces(
@@ -301,7 +333,7 @@ mod tests {
         let v = b.finish().unwrap();
         let err = triangulate(&v, &Params::default()).unwrap_err();
         assert!(
-            matches!(err, TriangulateError::Collinear { points: 3, .. }),
+            matches!(err, TriangulateError::Collinear { points: 4, .. }),
             "{err:?}"
         );
 
