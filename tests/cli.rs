@@ -394,3 +394,92 @@ fn every_sample_in_data_runs() {
         "data/ holds at least an EXR, a range scan and a LAS/LAZ"
     );
 }
+
+#[test]
+fn invalid_returns_are_dropped_and_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut ply = plane_with_gap(0.1);
+    // Two more records: a RealSense-style (0, 0, 0) and a non-finite point.
+    ply = ply.replacen("element vertex ", "element vertex_tmp ", 1);
+    let count: usize = ply
+        .lines()
+        .find_map(|l| l.strip_prefix("element vertex_tmp "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    ply = ply.replacen(&format!("element vertex_tmp {count}"), &format!("element vertex {}", count + 2), 1);
+    ply.push_str("0 0 0\nnan 0.1 2\n");
+    let input = write(dir.path(), "with_invalid.ply", ply);
+    let o = run(&["detect", input.to_str().unwrap(), "--report", "-"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["views"][0]["invalid"], 2);
+    assert_eq!(v["views"][0]["points"].as_u64().unwrap() as usize, count);
+}
+
+#[test]
+fn calibrate_chooses_a_threshold_that_detect_then_uses() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = write(dir.path(), "a.ply", plane_with_gap(0.1));
+    let b = write(dir.path(), "b.ply", plane_with_gap(0.06));
+    let rep = dir.path().join("r.jsonl");
+    let o = run(&["detect", a.to_str().unwrap(), b.to_str().unwrap(), "--report", rep.to_str().unwrap(), "--no-timings"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&rep).unwrap();
+    let reports: Vec<Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let score = |r: &Value| r["views"][0]["holes"][0]["score"].as_f64().expect("a score");
+    let (sa, sb) = (score(&reports[0]), score(&reports[1]));
+    assert_ne!(sa, sb);
+    // Call the higher-scored hole the artifact.
+    let (art, open) = if sa > sb { (&a, &b) } else { (&b, &a) };
+    let labels = format!(
+        "input\tview\thole\tlabel\n{}\t\t0\tartifact\n{}\t\t0\topening\n",
+        art.display(),
+        open.display()
+    );
+    let labels = write(dir.path(), "labels.tsv", labels);
+    let cfg = dir.path().join("cfg.json");
+    let o = run(&[
+        "calibrate",
+        rep.to_str().unwrap(),
+        "--labels",
+        labels.to_str().unwrap(),
+        "--write-config",
+        cfg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let midpoint = (sa + sb) / 2.0;
+    assert!(out.contains("ROC AUC 1.0000"), "{out}");
+    assert!(out.contains(&format!("threshold {midpoint}")), "{out}");
+    let config: Value = serde_json::from_slice(&std::fs::read(&cfg).unwrap()).unwrap();
+    assert_eq!(config["classify"]["threshold"].as_f64().unwrap(), midpoint);
+
+    let o = run(&["detect", art.to_str().unwrap(), "--config", cfg.to_str().unwrap(), "--report", "-"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["params"]["classify"]["threshold"].as_f64().unwrap(), midpoint);
+    assert_eq!(v["views"][0]["holes"][0]["class"], "artifact");
+}
+
+#[test]
+fn config_errors_are_one_line_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "p.ply", plane_with_gap(0.1));
+    let bad = write(dir.path(), "bad.json", "{\"detect\": {\"long_edges\": {\"alpha\": 0.5}}}");
+    let unknown = write(dir.path(), "unknown.json", "{\"detect\": {\"alhpa\": 3}}");
+    for (args, expect) in [
+        (vec!["--alpha=-1"], "alpha"),
+        (vec!["--estimator", "magic"], "estimator"),
+        (vec!["--config", bad.to_str().unwrap()], "alpha"),
+        (vec!["--config", unknown.to_str().unwrap()], "unknown.json"),
+    ] {
+        let mut all = vec!["detect", input.to_str().unwrap()];
+        all.extend(args);
+        let o = run(&all);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(expect), "expected '{expect}' in: {err}");
+    }
+}
