@@ -98,6 +98,12 @@ struct DetectArgs {
     #[arg(long)]
     ascii: bool,
 
+    /// Name the PLY's vertex annotations scalar_hole, scalar_label,
+    /// scalar_irregularity, which CloudCompare loads as scalar fields without
+    /// asking [default: hole, label, irregularity].
+    #[arg(long)]
+    scalar_prefix: bool,
+
     /// Leave timings out of the report (null), so that reports of the same input
     /// are byte-identical across runs.
     #[arg(long)]
@@ -426,6 +432,7 @@ fn build_job(a: &DetectArgs) -> Result<Job> {
         config,
         jobs,
         ascii: a.ascii,
+        scalar_prefix: a.scalar_prefix,
         timings: !a.no_timings,
     })
 }

@@ -58,6 +58,8 @@ pub struct Job {
     pub jobs: usize,
     /// Write ascii PLY instead of binary little endian.
     pub ascii: bool,
+    /// Prefix the PLY's vertex annotations with `scalar_` (CloudCompare).
+    pub scalar_prefix: bool,
     /// Put timings in the report (off: byte-identical reports across runs).
     pub timings: bool,
 }
@@ -382,7 +384,11 @@ fn finish_file(
                 .ply_target(file, o.view.name.as_deref(), views.len())
                 .map_err(|e| format!("{input}: {e}"))?
             {
-                plys.push((t, crate::io::annotated_ply::encode(o, job.ascii)));
+                let options = crate::io::annotated_ply::PlyOptions {
+                    ascii: job.ascii,
+                    scalar_prefix: job.scalar_prefix,
+                };
+                plys.push((t, crate::io::annotated_ply::encode_with(o, &options)));
             }
         }
         for (t, bytes) in plys {

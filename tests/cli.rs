@@ -407,7 +407,11 @@ fn invalid_returns_are_dropped_and_counted() {
         .unwrap()
         .parse()
         .unwrap();
-    ply = ply.replacen(&format!("element vertex_tmp {count}"), &format!("element vertex {}", count + 2), 1);
+    ply = ply.replacen(
+        &format!("element vertex_tmp {count}"),
+        &format!("element vertex {}", count + 2),
+        1,
+    );
     ply.push_str("0 0 0\nnan 0.1 2\n");
     let input = write(dir.path(), "with_invalid.ply", ply);
     let o = run(&["detect", input.to_str().unwrap(), "--report", "-"]);
@@ -423,11 +427,25 @@ fn calibrate_chooses_a_threshold_that_detect_then_uses() {
     let a = write(dir.path(), "a.ply", plane_with_gap(0.1));
     let b = write(dir.path(), "b.ply", plane_with_gap(0.06));
     let rep = dir.path().join("r.jsonl");
-    let o = run(&["detect", a.to_str().unwrap(), b.to_str().unwrap(), "--report", rep.to_str().unwrap(), "--no-timings"]);
+    let o = run(&[
+        "detect",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+        "--no-timings",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&rep).unwrap();
-    let reports: Vec<Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    let score = |r: &Value| r["views"][0]["holes"][0]["score"].as_f64().expect("a score");
+    let reports: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let score = |r: &Value| {
+        r["views"][0]["holes"][0]["score"]
+            .as_f64()
+            .expect("a score")
+    };
     let (sa, sb) = (score(&reports[0]), score(&reports[1]));
     assert_ne!(sa, sb);
     // Call the higher-scored hole the artifact.
@@ -455,10 +473,20 @@ fn calibrate_chooses_a_threshold_that_detect_then_uses() {
     let config: Value = serde_json::from_slice(&std::fs::read(&cfg).unwrap()).unwrap();
     assert_eq!(config["classify"]["threshold"].as_f64().unwrap(), midpoint);
 
-    let o = run(&["detect", art.to_str().unwrap(), "--config", cfg.to_str().unwrap(), "--report", "-"]);
+    let o = run(&[
+        "detect",
+        art.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--report",
+        "-",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(v["params"]["classify"]["threshold"].as_f64().unwrap(), midpoint);
+    assert_eq!(
+        v["params"]["classify"]["threshold"].as_f64().unwrap(),
+        midpoint
+    );
     assert_eq!(v["views"][0]["holes"][0]["class"], "artifact");
 }
 
@@ -466,7 +494,11 @@ fn calibrate_chooses_a_threshold_that_detect_then_uses() {
 fn config_errors_are_one_line_and_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let input = write(dir.path(), "p.ply", plane_with_gap(0.1));
-    let bad = write(dir.path(), "bad.json", "{\"detect\": {\"long_edges\": {\"alpha\": 0.5}}}");
+    let bad = write(
+        dir.path(),
+        "bad.json",
+        "{\"detect\": {\"long_edges\": {\"alpha\": 0.5}}}",
+    );
     let unknown = write(dir.path(), "unknown.json", "{\"detect\": {\"alhpa\": 3}}");
     for (args, expect) in [
         (vec!["--alpha=-1"], "alpha"),
@@ -482,4 +514,33 @@ fn config_errors_are_one_line_and_exit_2() {
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.contains(expect), "expected '{expect}' in: {err}");
     }
+}
+
+#[test]
+fn scalar_prefix_renames_the_vertex_annotations_for_cloudcompare() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "p.ply", plane_with_gap(0.1));
+    let out = dir.path().join("o.ply");
+    let o = run(&[
+        "detect",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--scalar-prefix",
+        "--ascii",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let header = &text[..text.find("end_header").unwrap()];
+    for p in [
+        "property int scalar_hole",
+        "property uchar scalar_label",
+        "property float scalar_irregularity",
+    ] {
+        assert!(header.contains(p), "{p} in {header}");
+    }
+    assert!(
+        header.contains("element contour"),
+        "the hole element keeps its own names"
+    );
 }

@@ -48,6 +48,7 @@ fn check_ply(o: &ViewOutcome, bytes: &[u8]) {
     assert_eq!(vertices.len(), o.view.points.len());
     assert_eq!(faces.len(), o.detection.faces.len());
     assert_eq!(holes.len(), o.holes.len());
+    let contour = &ply.payload["contour"];
     for (i, p) in o.view.points.iter().enumerate() {
         match (&vertices[i]["x"], &vertices[i]["z"]) {
             (Property::Double(x), Property::Double(z)) => {
@@ -60,12 +61,15 @@ fn check_ply(o: &ViewOutcome, bytes: &[u8]) {
     for (h, rec) in o.holes.iter().zip(holes) {
         assert_eq!(int(&rec["id"]), h.hole.id as i64);
         assert_eq!(int(&rec["label"]), h.label_code() as i64);
-        let Property::ListInt(c) = &rec["vertex_indices"] else {
-            panic!("contour list")
-        };
+        assert_eq!(int(&rec["contour_points"]), h.hole.contour.len() as i64);
+        let c: Vec<u32> = contour
+            .iter()
+            .filter(|r| int(&r["hole"]) == h.hole.id as i64)
+            .map(|r| int(&r["vertex"]) as u32)
+            .collect();
         assert_eq!(
-            c.iter().map(|&v| v as u32).collect::<Vec<_>>(),
-            h.hole.contour
+            c, h.hole.contour,
+            "the contour element holds the contour in order"
         );
         for &v in &h.hole.contour {
             assert_eq!(int(&vertices[v as usize]["hole"]), h.hole.id as i64);
