@@ -62,40 +62,51 @@ fn files_in(dir: &Path) -> Vec<String> {
 fn help_explains_every_flag_with_its_default() {
     let o = run(&["detect", "--help"]);
     assert!(o.status.success());
-    let help = String::from_utf8_lossy(&o.stdout);
-    for flag in [
-        "--output",
-        "--report",
-        "--config",
-        "--jobs",
-        "--ascii",
-        "--channel",
-        "--part",
-        "--depth",
-        "--max-depth",
-        "--hfov",
-        "--fx",
-        "--cx",
-        "--split-by",
-        "--viewpoint",
-        "--projection",
-        "--alpha",
-        "--depth-jump",
-        "--max-step",
-        "--max-edge",
-        "--min-contour",
-        "--outer",
-    ] {
-        assert!(help.contains(flag), "help mentions {flag}");
+    let help = String::from_utf8_lossy(&o.stdout).into_owned();
+    // Split the help into option entries: each starts with a line whose first
+    // non-blank character is '-'.
+    let mut entries: Vec<String> = Vec::new();
+    for line in help.lines() {
+        let t = line.trim_start();
+        if t.starts_with('-') {
+            entries.push(t.to_string());
+        } else if let Some(last) = entries.last_mut() {
+            last.push(' ');
+            last.push_str(t);
+        }
     }
-    for default in [
-        "[default: 3]",
-        "[default: 0.03]",
-        "[default: 12]",
-        "[default: 60]",
-        "[default: 2]",
+    let with_value: Vec<&String> = entries
+        .iter()
+        .filter(|e| {
+            e.split_whitespace()
+                .nth(1)
+                .is_some_and(|w| w.starts_with('<'))
+        })
+        .collect();
+    assert!(
+        with_value.len() >= 35,
+        "expected the full flag set, got {}",
+        with_value.len()
+    );
+    for e in &with_value {
+        assert!(e.contains("[default:"), "no default stated: {e}");
+    }
+    for (flag, default) in [
+        ("--alpha", "[default: 3]"),
+        ("--depth-jump", "[default: 0.03]"),
+        ("--min-contour", "[default: 12]"),
+        ("--hfov", "[default: 60]"),
+        ("--q", "[default: 4]"),
+        ("--history", "[default: 2]"),
+        ("--bin-width", "[default: 0.1]"),
+        ("--estimator", "[default: binned]"),
+        ("--threshold", "[default: 3.1]"),
     ] {
-        assert!(help.contains(default), "help shows {default}");
+        let e = entries
+            .iter()
+            .find(|e| e.starts_with(&format!("{flag} ")))
+            .unwrap_or_else(|| panic!("{flag} listed"));
+        assert!(e.contains(default), "{flag} shows {default}: {e}");
     }
 }
 
