@@ -86,7 +86,7 @@ struct DetectArgs {
     report: Option<String>,
 
     /// JSON config file (as written by `calibrate --write-config`); flags given
-    /// on the command line override it.
+    /// on the command line override it [default: the built-in defaults].
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
 
