@@ -10,7 +10,7 @@ use lacuna::config::Config;
 use lacuna::holes::Outer;
 use lacuna::io::atomic::Target;
 use lacuna::io::{DepthKind, Input, SplitBy};
-use lacuna::pipeline::{Job, PlyOutput, run};
+use lacuna::pipeline::{Event, Job, PlyOutput, run};
 use lacuna::view::Projection;
 
 #[derive(Parser)]
@@ -71,10 +71,25 @@ fn defaults() -> Config {
 
 #[derive(Args)]
 struct DetectArgs {
-    /// Input files: PLY (points, range_grid or mesh), EXR depth maps, LAS/LAZ; `-`
-    /// reads PLY from standard input.
-    #[arg(required = true, value_name = "INPUT")]
+    /// Inputs: PLY (points, range_grid or mesh), EXR depth maps, LAS/LAZ files;
+    /// folders (their .ply .exr .las .laz files); glob patterns; `-` reads one
+    /// file from standard input.
+    #[arg(value_name = "INPUT")]
     inputs: Vec<String>,
+
+    /// Also read inputs from a list file, one per line (`#` comments), `-` for
+    /// standard input [default: none].
+    #[arg(long, value_name = "FILE|-")]
+    list: Option<String>,
+
+    /// Process only shard K of N: the inputs at positions K, K+N, K+2N... (1-based)
+    /// of the expanded, ordered input list [default: all inputs].
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+
+    /// Never show the progress bar (it is shown on a terminal for several inputs).
+    #[arg(long)]
+    no_progress: bool,
 
     /// Annotated PLY output: a file, `-` for standard output, or a folder (for
     /// several inputs, or when it exists as a folder) [default: no PLY].
@@ -396,20 +411,20 @@ fn build_config(a: &DetectArgs) -> Result<Config> {
 
 fn build_job(a: &DetectArgs) -> Result<Job> {
     let config = build_config(a)?;
-    let inputs: Vec<Input> = a
-        .inputs
-        .iter()
-        .map(|s| {
-            if s == "-" {
-                Input::Stdin
-            } else {
-                Input::Path(PathBuf::from(s))
-            }
-        })
-        .collect();
-    if inputs.iter().filter(|i| **i == Input::Stdin).count() > 1 {
-        bail!("standard input (-) can be given once");
+    let list = match &a.list {
+        Some(l) => lacuna::batch::read_list(l)?,
+        None => Vec::new(),
+    };
+    if a.list.as_deref() == Some("-") && a.inputs.iter().any(|i| i == "-") {
+        bail!("standard input (-) can be used once: as one input or as the list");
     }
+    let shard = a
+        .shard
+        .as_deref()
+        .map(str::parse::<lacuna::batch::Shard>)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
+    let inputs: Vec<Input> = lacuna::batch::expand(&a.inputs, &list, shard)?;
     let ply = a.output.as_deref().map(|o| {
         let p = PathBuf::from(o);
         if o == "-" {
@@ -438,19 +453,41 @@ fn build_job(a: &DetectArgs) -> Result<Job> {
 }
 
 fn detect(a: &DetectArgs) -> Result<ExitCode> {
+    use std::io::IsTerminal;
+    let started = std::time::Instant::now();
     let job = build_job(a)?;
-    let mut log = |line: &str| eprintln!("{line}");
+    let total = job.inputs.len();
+    let bar = (total > 1 && !a.no_progress && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(total as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} inputs, {elapsed} elapsed, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let mut log = |event: Event<'_>| match (event, &bar) {
+        (Event::Line(line), Some(b)) => b.println(line),
+        (Event::Line(line), None) => eprintln!("{line}"),
+        (Event::InputDone { done, .. }, Some(b)) => b.set_position(done as u64),
+        (Event::InputDone { .. }, None) => {}
+    };
     let summary = run(&job, &mut log)?;
-    if job.inputs.len() > 1 {
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    if total > 1 {
         eprintln!(
-            "{} files ({} failed), {} views, {} holes: {} artifact, {} opening, {} unclassified",
+            "{} files ({} failed), {} views, {} holes: {} artifact, {} opening, {} unclassified, {:.1} s",
             summary.files,
             summary.failed,
             summary.views,
             summary.holes,
             summary.by_class[0],
             summary.by_class[1],
-            summary.by_class[2]
+            summary.by_class[2],
+            started.elapsed().as_secs_f64()
         );
     }
     Ok(if summary.failed > 0 {

@@ -92,6 +92,20 @@ pub struct RunSummary {
     pub by_class: [usize; 3],
 }
 
+/// What the pipeline tells its caller while it runs, in input order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Event<'a> {
+    /// A summary line of a view, or an input's error line (`error: ...`).
+    Line(&'a str),
+    /// An input is finished: `done` of `total`.
+    InputDone {
+        /// Inputs finished so far.
+        done: usize,
+        /// Inputs in the run.
+        total: usize,
+    },
+}
+
 /// Capacity of every channel: bounds the views and contours in flight.
 const CAPACITY: usize = 4;
 
@@ -257,7 +271,7 @@ impl FileSlot {
 /// The ordered output of the collector: report bytes and summary lines.
 struct Sink<'a> {
     report: Option<ReportSink>,
-    log: &'a mut dyn FnMut(&str),
+    log: &'a mut dyn FnMut(Event<'_>),
     summary: RunSummary,
 }
 
@@ -400,7 +414,7 @@ fn finish_file(
     match written {
         Ok(views) => {
             for o in &views {
-                (sink.log)(&summary_line(&input, o));
+                (sink.log)(Event::Line(&summary_line(&input, o)));
                 sink.summary.views += 1;
                 sink.summary.holes += o.holes.len();
                 for h in &o.holes {
@@ -418,7 +432,7 @@ fn finish_file(
             }
         }
         Err(e) => {
-            (sink.log)(&format!("error: {e}"));
+            (sink.log)(Event::Line(&format!("error: {e}")));
             sink.summary.failed += 1;
             if let (Some(r), true) = (&mut sink.report, several) {
                 r.write(&crate::io::report::encode_failure(&input, &e))?;
@@ -543,9 +557,10 @@ fn characterizer(config: Arc<Config>, rx: Receiver<ContourJob>, out: Sender<ToCo
     }
 }
 
-/// Runs a whole job. Summary lines (and per-input errors) go to `log`, in input
-/// order. Returns what was done; per-input failures are counted, not returned.
-pub fn run(job: &Job, log: &mut dyn FnMut(&str)) -> Result<RunSummary, RunError> {
+/// Runs a whole job. Summary lines, per-input errors and progress go to `log`,
+/// in input order. Returns what was done; per-input failures are counted, not
+/// returned.
+pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunError> {
     job.check_outputs()?;
     if let Some(PlyOutput::Dir(d)) = &job.ply {
         std::fs::create_dir_all(d).map_err(|source| io::atomic::WriteError {
@@ -647,6 +662,10 @@ pub fn run(job: &Job, log: &mut dyn FnMut(&str)) -> Result<RunSummary, RunError>
                     }
                 }
                 next += 1;
+                (sink.log)(Event::InputDone {
+                    done: next,
+                    total: job.inputs.len(),
+                });
             }
         }
     });

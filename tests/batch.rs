@@ -1,0 +1,152 @@
+//! Batch runs through the real binary: folders, list files (also on standard
+//! input), shards, the final summary line and output naming.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+fn plane(n: usize, gap: f64) -> String {
+    let mut pts = Vec::new();
+    for v in 0..n {
+        for u in 0..n {
+            let (x, y) = (u as f64 * 0.01, v as f64 * 0.01);
+            let c = n as f64 * 0.005;
+            if (x - c).hypot(y - c) >= gap {
+                pts.push(format!("{x} {y} 2"));
+            }
+        }
+    }
+    format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nend_header\n{}\n",
+        pts.len(),
+        pts.join("\n")
+    )
+}
+
+fn run_with_stdin(args: &[&str], stdin: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_lacuna"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(stdin.as_bytes())
+        .unwrap();
+    child.wait_with_output().unwrap()
+}
+
+fn make_batch(dir: &Path, n: usize) {
+    for i in 0..n {
+        std::fs::write(
+            dir.join(format!("scan{i:02}.ply")),
+            plane(30, 0.05 + 0.01 * i as f64),
+        )
+        .unwrap();
+    }
+    std::fs::write(dir.join("README.txt"), "not an input").unwrap();
+}
+
+fn outputs(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_folder_is_its_range_files_and_the_summary_counts_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let scans = dir.path().join("scans");
+    std::fs::create_dir(&scans).unwrap();
+    make_batch(&scans, 4);
+    let out = dir.path().join("out");
+    let o = run_with_stdin(
+        &[
+            "detect",
+            scans.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        "",
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(
+        outputs(&out),
+        ["scan00.ply", "scan01.ply", "scan02.ply", "scan03.ply"]
+    );
+    let last = err.lines().last().unwrap();
+    assert!(
+        last.starts_with("4 files (0 failed), 4 views, 4 holes"),
+        "{last}"
+    );
+    assert!(
+        !err.contains('\u{1b}'),
+        "no progress bar when stderr is not a terminal"
+    );
+}
+
+#[test]
+fn shards_split_a_list_from_standard_input_without_overlap() {
+    let dir = tempfile::tempdir().unwrap();
+    make_batch(dir.path(), 5);
+    let list: String = (0..5)
+        .map(|i| format!("{}\n", dir.path().join(format!("scan{i:02}.ply")).display()))
+        .collect();
+    let mut all = Vec::new();
+    for k in 1..=2 {
+        let out = dir.path().join(format!("out{k}"));
+        let shard = format!("{k}/2");
+        let o = run_with_stdin(
+            &[
+                "detect",
+                "--list",
+                "-",
+                "--shard",
+                &shard,
+                "-o",
+                out.to_str().unwrap(),
+            ],
+            &format!("# five scans\n{list}"),
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        all.extend(outputs(&out));
+    }
+    assert_eq!(
+        all,
+        [
+            "scan00.ply",
+            "scan02.ply",
+            "scan04.ply",
+            "scan01.ply",
+            "scan03.ply"
+        ]
+    );
+}
+
+#[test]
+fn bad_batch_arguments_are_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let pattern = format!("{}/*.ply", dir.path().display());
+    for (args, expect) in [
+        (vec!["detect"], "no input"),
+        (vec!["detect", pattern.as_str()], "matches no file"),
+        (vec!["detect", "x.ply", "--shard", "3/2"], "--shard"),
+        (vec!["detect", "-", "--list", "-"], "standard input"),
+    ] {
+        let o = run_with_stdin(&args, "");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(expect),
+            "{args:?}: expected '{expect}' in {err}"
+        );
+    }
+}
