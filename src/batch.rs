@@ -224,7 +224,7 @@ mod tests {
                 .collect()
         };
         assert_eq!(
-            names(expand(&[d.clone()], &[], None).unwrap()),
+            names(expand(std::slice::from_ref(&d), &[], None).unwrap()),
             ["a.PLY", "b.ply", "c.exr", "d.laz"]
         );
         let pattern = format!("{d}/*.ply");
