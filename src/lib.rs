@@ -21,6 +21,7 @@ pub mod io;
 pub mod mesh;
 pub mod outcome;
 pub mod pipeline;
+pub mod render;
 pub mod stages;
 pub mod synth;
 pub mod view;

@@ -52,6 +52,11 @@ struct CalibrateArgs {
     /// Base config for --write-config [default: the first report's params].
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+
+    /// Write the irregularity plot (each labelled hole's score by true class,
+    /// with the chosen threshold) as SVG [default: no plot].
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
 }
 
 fn dflt(what: &str, value: impl std::fmt::Display) -> String {
@@ -84,6 +89,11 @@ struct DetectArgs {
     /// JSON report: a file or `-` for standard output [default: no report].
     #[arg(long, value_name = "FILE|-")]
     report: Option<String>,
+
+    /// Overlay PNG of each view (holes coloured by class, borders, ids, legend):
+    /// a file, `-`, or a folder, named like -o [default: no PNG].
+    #[arg(long, value_name = "FILE|DIR")]
+    png: Option<String>,
 
     /// JSON config file (as written by `calibrate --write-config`); flags given
     /// on the command line override it.
@@ -404,7 +414,7 @@ fn build_job(a: &DetectArgs) -> Result<Job> {
     if inputs.iter().filter(|i| **i == Input::Stdin).count() > 1 {
         bail!("standard input (-) can be given once");
     }
-    let ply = a.output.as_deref().map(|o| {
+    let dest = |o: &str| {
         let p = PathBuf::from(o);
         if o == "-" {
             PlyOutput::Stdout
@@ -413,7 +423,9 @@ fn build_job(a: &DetectArgs) -> Result<Job> {
         } else {
             PlyOutput::File(p)
         }
-    });
+    };
+    let ply = a.output.as_deref().map(dest);
+    let png = a.png.as_deref().map(dest);
     let jobs = match a.jobs {
         Some(0) => bail!("--jobs must be at least 1"),
         Some(n) => n,
@@ -422,6 +434,7 @@ fn build_job(a: &DetectArgs) -> Result<Job> {
     Ok(Job {
         inputs,
         ply,
+        png,
         report: a.report.as_deref().map(Target::parse),
         config,
         jobs,
@@ -508,6 +521,14 @@ fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
         let mut bytes = serde_json::to_vec_pretty(&config)?;
         bytes.push(b'\n');
         lacuna::io::atomic::write_atomic(&Target::Path(out.clone()), &bytes)?;
+        eprintln!("wrote {}", out.display());
+    }
+    if let Some(out) = &a.plot {
+        use lacuna::render::plot::{irregularity_svg, labelled_points};
+        let points = labelled_points(&joined.samples);
+        let title = format!("Irregularity of {} labelled holes", points.len());
+        let svg = irregularity_svg(&points, cal.threshold, &title);
+        lacuna::io::atomic::write_atomic(&Target::Path(out.clone()), svg.as_bytes())?;
         eprintln!("wrote {}", out.display());
     }
     Ok(ExitCode::SUCCESS)

@@ -9,8 +9,9 @@
 //! * `jobs` detection threads triangulate and detect; each hole contour then
 //!   travels as its own message to `jobs` characterization workers;
 //! * the collector (the calling thread) puts every view back together by index,
-//!   writes its annotated PLY atomically, and emits report lines and summary lines
-//!   in input order — so the output is byte-identical whatever `jobs` is.
+//!   writes its annotated PLY (and `--png` overlay) atomically, and emits report
+//!   lines and summary lines in input order — so the output is byte-identical
+//!   whatever `jobs` is.
 //!
 //! All channels are bounded: memory stays within a few views whatever the batch.
 
@@ -50,6 +51,8 @@ pub struct Job {
     pub inputs: Vec<Input>,
     /// Annotated PLY destination (none: no PLY).
     pub ply: Option<PlyOutput>,
+    /// Overlay PNG destination, named like the PLY files (none: no PNG).
+    pub png: Option<PlyOutput>,
     /// Report destination (none: no report).
     pub report: Option<Target>,
     /// Every parameter.
@@ -143,14 +146,29 @@ fn stem(input: &Input) -> String {
     }
 }
 
-/// `base` with `.name` inserted before the extension.
-fn with_view_name(base: &Path, name: &str) -> PathBuf {
+/// An output kind: its command-line flag and file extension.
+struct OutputKind {
+    flag: &'static str,
+    ext: &'static str,
+}
+
+const PLY: OutputKind = OutputKind {
+    flag: "-o",
+    ext: "ply",
+};
+const PNG: OutputKind = OutputKind {
+    flag: "--png",
+    ext: "png",
+};
+
+/// `base` with `.name` inserted before the extension (`ext` when it has none).
+fn with_view_name(base: &Path, name: &str, ext: &str) -> PathBuf {
     let stem = base
         .file_stem()
         .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
     let ext = base
         .extension()
-        .map_or_else(|| "ply".into(), |e| e.to_string_lossy().into_owned());
+        .map_or_else(|| ext.into(), |e| e.to_string_lossy().into_owned());
     base.with_file_name(format!("{stem}.{name}.{ext}"))
 }
 
@@ -164,12 +182,32 @@ impl Job {
                 "-o - and --report - cannot both use standard output".into(),
             ));
         }
-        match &self.ply {
-            Some(PlyOutput::Stdout) if several => Err(RunError::Outputs(
-                "-o - takes a single input; give -o DIR for several".into(),
-            )),
+        if matches!(self.png, Some(PlyOutput::Stdout))
+            && (matches!(self.ply, Some(PlyOutput::Stdout))
+                || matches!(self.report, Some(Target::Stdout)))
+        {
+            return Err(RunError::Outputs(
+                "--png - cannot share standard output with -o - or --report -".into(),
+            ));
+        }
+        self.check_dest(self.png.as_ref(), &PNG, several)?;
+        self.check_dest(self.ply.as_ref(), &PLY, several)
+    }
+
+    /// Checks one file destination against the inputs.
+    fn check_dest(
+        &self,
+        dest: Option<&PlyOutput>,
+        kind: &OutputKind,
+        several: bool,
+    ) -> Result<(), RunError> {
+        let OutputKind { flag, ext } = kind;
+        match dest {
+            Some(PlyOutput::Stdout) if several => Err(RunError::Outputs(format!(
+                "{flag} - takes a single input; give {flag} DIR for several"
+            ))),
             Some(PlyOutput::File(p)) if several => Err(RunError::Outputs(format!(
-                "{}: several inputs need -o to name a folder",
+                "{}: several inputs need {flag} to name a folder",
                 p.display()
             ))),
             Some(PlyOutput::Dir(_)) => {
@@ -177,7 +215,7 @@ impl Job {
                 for i in &self.inputs {
                     if !seen.insert(stem(i)) {
                         return Err(RunError::Outputs(format!(
-                            "{}: two inputs would write the same output name '{}.ply'",
+                            "{}: two inputs would write the same output name '{}.{ext}'",
                             i.display_name(),
                             stem(i)
                         )));
@@ -189,26 +227,32 @@ impl Job {
         }
     }
 
-    /// Where view `name` of input `file` goes (`None`: no PLY).
-    fn ply_target(
+    /// Where the `kind` output of view `name` of input `file` goes, for
+    /// destination `dest` (`None`: no such output).
+    fn output_target(
         &self,
+        dest: Option<&PlyOutput>,
+        kind: &OutputKind,
         file: usize,
         name: Option<&str>,
         views: usize,
     ) -> Result<Option<Target>, String> {
+        let OutputKind { flag, ext } = kind;
         let name = name.filter(|_| views > 1);
-        Ok(match (&self.ply, name) {
+        Ok(match (dest, name) {
             (None, _) => None,
             (Some(PlyOutput::Stdout), None) => Some(Target::Stdout),
             (Some(PlyOutput::Stdout), Some(_)) => {
-                return Err(format!("has {views} views, but -o - writes a single view"));
+                return Err(format!(
+                    "has {views} views, but {flag} - writes a single view"
+                ));
             }
             (Some(PlyOutput::File(p)), None) => Some(Target::Path(p.clone())),
-            (Some(PlyOutput::File(p)), Some(n)) => Some(Target::Path(with_view_name(p, n))),
+            (Some(PlyOutput::File(p)), Some(n)) => Some(Target::Path(with_view_name(p, n, ext))),
             (Some(PlyOutput::Dir(d)), n) => {
-                let base = d.join(format!("{}.ply", stem(&self.inputs[file])));
+                let base = d.join(format!("{}.{ext}", stem(&self.inputs[file])));
                 Some(Target::Path(match n {
-                    Some(n) => with_view_name(&base, n),
+                    Some(n) => with_view_name(&base, n, ext),
                     None => base,
                 }))
             }
@@ -375,14 +419,27 @@ fn finish_file(
             .collect()),
     };
     let written = outcome.and_then(|views| {
-        // Encode every PLY first, so that a failure leaves no file behind.
+        // Encode every PLY and PNG first, so that a failure leaves no file behind.
         let mut plys = Vec::new();
         for o in &views {
-            if let Some(t) = job
-                .ply_target(file, o.view.name.as_deref(), views.len())
-                .map_err(|e| format!("{input}: {e}"))?
-            {
+            let target = |dest: Option<&PlyOutput>, kind: &OutputKind| {
+                job.output_target(dest, kind, file, o.view.name.as_deref(), views.len())
+                    .map_err(|e| format!("{input}: {e}"))
+            };
+            if let Some(t) = target(job.ply.as_ref(), &PLY)? {
                 plys.push((t, crate::io::annotated_ply::encode(o, job.ascii)));
+            }
+            if let Some(t) = target(job.png.as_ref(), &PNG)? {
+                let title = match &o.view.name {
+                    Some(n) => format!("{input} [{n}]"),
+                    None => input.clone(),
+                };
+                let params = crate::render::overlay::Params {
+                    title: Some(title),
+                    ..Default::default()
+                };
+                let png = crate::render::overlay::png(o, &params);
+                plys.push((t, png.map_err(|e| format!("{input}: {e}"))?));
             }
         }
         for (t, bytes) in plys {
@@ -541,11 +598,13 @@ fn characterizer(config: Arc<Config>, rx: Receiver<ContourJob>, out: Sender<ToCo
 /// order. Returns what was done; per-input failures are counted, not returned.
 pub fn run(job: &Job, log: &mut dyn FnMut(&str)) -> Result<RunSummary, RunError> {
     job.check_outputs()?;
-    if let Some(PlyOutput::Dir(d)) = &job.ply {
-        std::fs::create_dir_all(d).map_err(|source| io::atomic::WriteError {
-            path: d.display().to_string(),
-            source,
-        })?;
+    for dest in [&job.ply, &job.png] {
+        if let Some(PlyOutput::Dir(d)) = dest {
+            std::fs::create_dir_all(d).map_err(|source| io::atomic::WriteError {
+                path: d.display().to_string(),
+                source,
+            })?;
+        }
     }
     let jobs = job.jobs.max(1);
     let (view_tx, view_rx) = bounded::<ToDetect>(CAPACITY);
