@@ -418,8 +418,8 @@ fn bbox(frame: &Frame, lp: &[u32]) -> Option<[f64; 4]> {
 }
 
 /// Where a label of `size` goes beside the contour box `b`: the first corner
-/// (right, left; top, bottom) that overlaps no label already `placed`, else the
-/// right side shifted down until free.
+/// (right, left; top, bottom) that overlaps nothing `placed` (labels, contour
+/// boxes), else the right side shifted down until free.
 fn place_label(
     frame: &Frame,
     b: [f64; 4],
@@ -500,7 +500,13 @@ pub fn render(o: &ViewOutcome, p: &Params) -> Canvas {
             draw_loop(&mut canvas, &frame, island, core, c, dash);
         }
     }
-    let mut placed: Vec<[f64; 4]> = Vec::new();
+    // Labels avoid each other and every contour.
+    let mut placed: Vec<[f64; 4]> = o
+        .holes
+        .iter()
+        .filter_map(|h| bbox(&frame, &h.hole.contour))
+        .map(|b| [b[0] - halo, b[1] - halo, b[2] + halo, b[3] + halo])
+        .collect();
     for h in &o.holes {
         let Some(b) = bbox(&frame, &h.hole.contour) else {
             continue;
