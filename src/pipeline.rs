@@ -371,8 +371,7 @@ impl ReportSink {
                 path: path.display().to_string(),
                 source,
             };
-            tmp.as_file().sync_all().map_err(err)?;
-            tmp.persist(&path).map_err(|e| err(e.error))?;
+            io::atomic::publish(tmp, &path).map_err(err)?;
         }
         Ok(())
     }

@@ -74,6 +74,19 @@ fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .suffix(".tmp")
         .tempfile_in(dir)?;
     tmp.write_all(bytes)?;
+    publish(tmp, path)
+}
+
+/// Gives a finished temporary file ordinary permissions and renames it over
+/// `path`. (Temporary files are created private, `0600`; outputs are meant to be
+/// shared like any file the user writes: `0644`.)
+pub fn publish(tmp: tempfile::NamedTempFile, path: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))?;
+    }
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
     Ok(())
