@@ -321,6 +321,11 @@ struct Sink<'a> {
 
 enum ReportSink {
     Stdout,
+    /// A device or FIFO, written as lines come.
+    InPlace {
+        path: PathBuf,
+        file: std::fs::File,
+    },
     File {
         path: PathBuf,
         tmp: tempfile::NamedTempFile,
@@ -329,40 +334,38 @@ enum ReportSink {
 
 impl ReportSink {
     fn open(target: &Target) -> Result<ReportSink, io::atomic::WriteError> {
-        match target {
-            Target::Stdout => Ok(ReportSink::Stdout),
-            Target::Path(path) => {
-                let dir = match path.parent() {
-                    Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-                    _ => PathBuf::from("."),
-                };
-                let tmp = tempfile::Builder::new()
-                    .prefix(".lacuna-")
-                    .suffix(".tmp")
-                    .tempfile_in(&dir)
-                    .map_err(|source| io::atomic::WriteError {
-                        path: path.display().to_string(),
-                        source,
-                    })?;
-                Ok(ReportSink::File {
-                    path: path.clone(),
-                    tmp,
-                })
-            }
-        }
+        let Target::Path(path) = target else {
+            return Ok(ReportSink::Stdout);
+        };
+        let err = |source| io::atomic::WriteError {
+            path: path.display().to_string(),
+            source,
+        };
+        Ok(match io::atomic::destination(path).map_err(err)? {
+            io::atomic::Destination::InPlace(p) => ReportSink::InPlace {
+                file: std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&p)
+                    .map_err(err)?,
+                path: p,
+            },
+            io::atomic::Destination::Replace(p) => ReportSink::File {
+                tmp: io::atomic::temporary_beside(&p).map_err(err)?,
+                path: p,
+            },
+        })
     }
 
     fn write(&mut self, bytes: &[u8]) -> Result<(), io::atomic::WriteError> {
-        match self {
-            ReportSink::Stdout => write_atomic(&Target::Stdout, bytes),
-            ReportSink::File { path, tmp } => {
-                tmp.write_all(bytes)
-                    .map_err(|source| io::atomic::WriteError {
-                        path: path.display().to_string(),
-                        source,
-                    })
-            }
-        }
+        let (path, result) = match self {
+            ReportSink::Stdout => return write_atomic(&Target::Stdout, bytes),
+            ReportSink::InPlace { path, file } => (path, file.write_all(bytes)),
+            ReportSink::File { path, tmp } => (path, tmp.write_all(bytes)),
+        };
+        result.map_err(|source| io::atomic::WriteError {
+            path: path.display().to_string(),
+            source,
+        })
     }
 
     fn finish(self) -> Result<(), io::atomic::WriteError> {

@@ -555,3 +555,53 @@ fn scalar_prefix_renames_the_vertex_annotations_for_cloudcompare() {
         "the hole element keeps its own names"
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn outputs_are_0644_devices_stay_devices_and_links_stay_links() {
+    use std::os::unix::fs::{FileTypeExt, PermissionsExt};
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "p.ply", plane_with_gap(0.1));
+    let out = dir.path().join("o.ply");
+    let real = write(dir.path(), "real.json", "old");
+    let link = dir.path().join("link.json");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let o = run(&[
+        "detect",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--report",
+        link.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::metadata(&out).unwrap().permissions().mode() & 0o777,
+        0o644
+    );
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink(),
+        "the link is kept"
+    );
+    let report = std::fs::read_to_string(&real).unwrap();
+    assert!(
+        report.contains("\"views\""),
+        "the link's target holds the report"
+    );
+
+    // Writing to a device must not replace it with a regular file.
+    let o = run(&[
+        "detect",
+        input.to_str().unwrap(),
+        "-o",
+        "/dev/null",
+        "--report",
+        "/dev/null",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = std::fs::metadata("/dev/null").unwrap().file_type();
+    assert!(t.is_char_device(), "/dev/null is still a device");
+}

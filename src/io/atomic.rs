@@ -64,17 +64,57 @@ pub fn write_atomic(target: &Target, bytes: &[u8]) -> Result<(), WriteError> {
     }
 }
 
-fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+/// How an output path is written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Destination {
+    /// A regular file (or a new one): written to a temporary file beside it and
+    /// renamed over it. Symbolic links are followed, so the link stays a link.
+    Replace(PathBuf),
+    /// A device, FIFO or socket (`/dev/null`, `/dev/stdout`, a named pipe): written
+    /// in place, since renaming over it would replace it with a regular file.
+    InPlace(PathBuf),
+}
+
+/// Decides how `path` is written; refuses folders.
+pub fn destination(path: &Path) -> std::io::Result<Destination> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => Err(std::io::Error::new(
+            std::io::ErrorKind::IsADirectory,
+            "is a folder",
+        )),
+        Ok(m) if m.is_file() => Ok(Destination::Replace(std::fs::canonicalize(path)?)),
+        Ok(_) => Ok(Destination::InPlace(path.to_path_buf())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            Ok(Destination::Replace(path.to_path_buf()))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// A temporary file in the folder of `path`, to be [`publish`]ed over it.
+pub fn temporary_beside(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::Builder::new()
+    tempfile::Builder::new()
         .prefix(".lacuna-")
         .suffix(".tmp")
-        .tempfile_in(dir)?;
-    tmp.write_all(bytes)?;
-    publish(tmp, path)
+        .tempfile_in(dir)
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    match destination(path)? {
+        Destination::InPlace(p) => std::fs::OpenOptions::new()
+            .write(true)
+            .open(p)?
+            .write_all(bytes),
+        Destination::Replace(p) => {
+            let mut tmp = temporary_beside(&p)?;
+            tmp.write_all(bytes)?;
+            publish(tmp, &p)
+        }
+    }
 }
 
 /// Gives a finished temporary file ordinary permissions and renames it over
