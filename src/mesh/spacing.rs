@@ -53,7 +53,10 @@ pub fn local_spacing(mesh: &TriMesh, k: usize) -> Vec<f64> {
 
 /// 2D Euclidean length.
 pub fn length_2d(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+    // Not `hypot`: its overflow care costs several times a square root, and
+    // domain coordinates are far from overflow.
+    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+    (dx * dx + dy * dy).sqrt()
 }
 
 fn insert_sorted(slots: &mut [f64], value: f64) {
