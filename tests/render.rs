@@ -317,3 +317,22 @@ fn calibrate_writes_the_plot() {
     let svg = std::fs::read_to_string(&plot).unwrap();
     assert_eq!(mark_count(&svg), 3);
 }
+
+#[test]
+fn stanford_range_grids_are_drawn_upright() {
+    // plane_grid(organized) is a PlyGrid view, whose rows run bottom to top like
+    // the Stanford scans: grid row 0 must be drawn at the bottom of the image.
+    let grid = lacuna::synth::fixtures::PlaneGrid {
+        width: 40,
+        height: 30,
+        organized: true,
+        ..Default::default()
+    };
+    let view = lacuna::synth::fixtures::plane_grid(&grid);
+    let px = view.grid.as_ref().unwrap().pixels.clone();
+    let o = lacuna::stages::process_view(view, &lacuna::config::Config::default()).unwrap();
+    let frame = lacuna::render::overlay::Frame::of(&o, &lacuna::render::overlay::Params::default());
+    let bottom = px.iter().position(|p| p[1] == 0).unwrap() as u32;
+    let top = px.iter().position(|p| p[1] == 29).unwrap() as u32;
+    assert!(frame.point(bottom).unwrap()[1] > frame.point(top).unwrap()[1]);
+}

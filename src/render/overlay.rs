@@ -31,7 +31,7 @@
 use crate::classify::Class;
 use crate::mesh::projection::{cross, dot, normalize as unit, project, range_of, sub};
 use crate::outcome::ViewOutcome;
-use crate::view::{P3, Projection};
+use crate::view::{InputKind, P3, Projection};
 
 use super::canvas::{Canvas, Dash, RenderError};
 use super::font::{GLYPH, draw_text, text_width};
@@ -99,7 +99,10 @@ impl Frame {
             let points = g
                 .pixels
                 .iter()
-                .map(|&[u, v]| Some([(f64::from(u) + 0.5) * scale, (f64::from(v) + 0.5) * scale]))
+                .map(|&[u, v]| {
+                    let row = display_row(o, v);
+                    Some([(f64::from(u) + 0.5) * scale, (f64::from(row) + 0.5) * scale])
+                })
                 .collect();
             let width = (f64::from(g.width) * scale).round().max(1.0) as u32;
             let height = (f64::from(g.height) * scale).round().max(1.0) as u32;
@@ -286,6 +289,16 @@ impl Shader {
     }
 }
 
+/// The image row of grid row `v`. Image-like grids (EXR, OpenCV convention) run
+/// top to bottom; Stanford `range_grid` rows run bottom to top (y grows with the
+/// row, docs/INPUTS.md), so they are flipped to show the object upright.
+fn display_row(o: &ViewOutcome, v: u32) -> u32 {
+    match (&o.view.grid, o.view.kind) {
+        (Some(g), InputKind::PlyGrid) => g.height.saturating_sub(1).saturating_sub(v),
+        _ => v,
+    }
+}
+
 /// Largest grid whose pixel index is built for normals (cells).
 const MAX_GRID_CELLS: u64 = 1 << 26;
 
@@ -328,10 +341,14 @@ fn draw_grid(o: &ViewOutcome, frame: &Frame, shader: &Shader, canvas: &mut Canva
         };
         let normal = du.zip(dv).map(|(a, b)| cross(a, b));
         let c = shader.grey(p, normal);
-        let (x0, y0) = ((u as f64 * s).floor() as i64, (v as f64 * s).floor() as i64);
+        let row = i64::from(display_row(o, v as u32));
+        let (x0, y0) = (
+            (u as f64 * s).floor() as i64,
+            (row as f64 * s).floor() as i64,
+        );
         let (x1, y1) = (
             (((u + 1) as f64) * s).floor().max(x0 as f64 + 1.0) as i64,
-            (((v + 1) as f64) * s).floor().max(y0 as f64 + 1.0) as i64,
+            (((row + 1) as f64) * s).floor().max(y0 as f64 + 1.0) as i64,
         );
         canvas.fill_rect(x0, y0, x1, y1, c);
     }
