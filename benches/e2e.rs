@@ -14,6 +14,7 @@
 //! ```text
 //! cargo bench --bench e2e                      # 5 runs, all sizes
 //! cargo bench --bench e2e -- --runs 3 --sizes 300000,1000000 --jobs 2
+//! cargo bench --bench e2e -- --sizes 1000000 --write /tmp/views   # only write the views
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -225,6 +226,8 @@ fn main() {
     let sizes: Vec<u64> = opt("--sizes")
         .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
         .unwrap_or_else(|| vec![300_000, 1_000_000, 4_000_000]);
+    // `--write DIR`: only write the generated views (for profiling), then stop.
+    let keep = opt("--write").map(PathBuf::from);
     let exe = std::env::current_exe().expect("own path");
     let dir = tempfile::tempdir().expect("temp dir");
     println!("# lacuna end-to-end: medians of {runs} runs, {jobs} jobs; seconds, points/s, MiB");
@@ -242,6 +245,13 @@ fn main() {
         ];
         write_exr(&files[0].1, width, height);
         write_ply(&files[1].1, width, height);
+        if let Some(k) = &keep {
+            for (_, f) in &files {
+                let name = f.file_name().unwrap_or_default();
+                std::fs::copy(f, k.join(name)).expect("copy the view");
+            }
+            continue;
+        }
         for (kind, file) in &files {
             let full = measure(&exe, "full", file, runs, jobs);
             let floor = measure(&exe, "floor", file, runs, jobs);

@@ -193,8 +193,9 @@ struct DetectArgs {
     #[arg(long, help_heading = "Detection")]
     projection: Option<String>,
 
-    /// Local spacing h(v) is the k-th shortest incident Delaunay edge [default: 2;
-    /// 6 for LAS/LAZ, whose scan lines are denser along the track than across].
+    /// Local spacing h(v) is the k-th shortest incident Delaunay edge [default: 2
+    /// for pixel grids, 3 for scattered PLY points (jittered samples), 6 for
+    /// LAS/LAZ (scan lines denser along the track than across)].
     #[arg(long, help_heading = "Detection")]
     k: Option<usize>,
 

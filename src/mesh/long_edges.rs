@@ -19,9 +19,12 @@ use crate::view::{InputKind, P3, Projection, RangeView};
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
     /// Which shortest incident edge defines the local spacing `h(v)`. Default
-    /// (`None`): 2, but 6 for LAS/LAZ, whose airborne scan lines sample far more
-    /// densely along than across the track: on `data/autzen_trim.laz` k = 2 tears
-    /// the tile into 156 holes along the scan lines, k = 6 leaves 2 (alpha 3).
+    /// (`None`): 2 for pixel grids and meshes; 3 for scattered PLY points, whose
+    /// jittered samples often have one very close neighbour (on the 928k-point
+    /// scattered view of `benches/e2e.rs`, 48 dropouts and one occlusion, alpha 3:
+    /// k = 2 finds 829 holes, k = 3 finds 50); 6 for LAS/LAZ, whose airborne scan
+    /// lines sample far more densely along than across the track (on
+    /// `data/autzen_trim.laz` k = 2 tears the tile into 156 holes, k = 6 leaves 2).
     pub k: Option<usize>,
     /// An edge longer than `alpha * min(h(a), h(b))` in 2D spans a gap (default 3).
     pub alpha: f64,
@@ -61,6 +64,7 @@ pub struct Removal {
 pub fn default_k(kind: InputKind) -> usize {
     match kind {
         InputKind::Las => 6,
+        InputKind::PlyPoints => 3,
         _ => 2,
     }
 }
