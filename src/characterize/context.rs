@@ -177,11 +177,40 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// Contour points per radius query in [`context_points`].
+const CONTEXT_STRIDE: usize = 4;
+
+fn dist_sq(a: P3, b: P3) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+}
+
 /// Surface indices within `radius` of any contour point, ascending, no repeats.
+///
+/// Exact, with a quarter of the queries: the contour is cut into windows of
+/// [`CONTEXT_STRIDE`] points; each window's first point is queried with `radius`
+/// plus the window's extent from it, and a candidate is kept when it lies within
+/// `radius` of some point of the window. Every point within `radius` of a window
+/// point is within the enlarged radius of its first point, so nothing is missed.
 pub fn context_points(contour: &[P3], surface: &Surface, radius: f64) -> Vec<usize> {
     let mut out = Vec::new();
-    for p in contour {
-        out.extend(surface.within(*p, radius));
+    let radius_sq = radius * radius;
+    for window in contour.chunks(CONTEXT_STRIDE) {
+        let first = window[0];
+        let extent = window
+            .iter()
+            .map(|&p| dist_sq(p, first))
+            .fold(0.0, f64::max)
+            .sqrt();
+        out.extend(
+            surface
+                .within(first, radius + extent)
+                .into_iter()
+                .filter(|&i| {
+                    window
+                        .iter()
+                        .any(|&p| dist_sq(surface.points[i], p) <= radius_sq)
+                }),
+        );
     }
     out.sort_unstable();
     out.dedup();
@@ -216,11 +245,16 @@ impl Running {
 /// Region growing (Algorithm 1) over the context points `points` (surface
 /// indices, ascending) with per-point curvature `curvature`: returns the clusters
 /// as lists of surface indices, all sizes (the caller drops the small ones).
+///
+/// `neighbours[j]` lists the growth neighbourhood of context point `j` as positions
+/// into `points`, nearest first: its PCA neighbours within the growth radius
+/// ([`analyze_context`] reuses the k-nearest query it made for the PCA instead of a
+/// second radius query; with the default growth radius, 2 surface spacings, about
+/// 12 points, the 16 PCA neighbours hold the whole radius neighbourhood).
 pub fn grow_regions(
-    surface: &Surface,
     points: &[usize],
+    neighbours: &[Vec<u32>],
     curvature: &[f64],
-    growth_radius: f64,
     beta: f64,
 ) -> Vec<Vec<usize>> {
     let mut assigned = vec![false; points.len()];
@@ -236,12 +270,8 @@ pub fn grow_regions(
         queue.clear();
         queue.push_back(seed);
         while let Some(cur) = queue.pop_front() {
-            let mut nbrs = surface.within(surface.points[points[cur]], growth_radius);
-            nbrs.sort_unstable();
-            for nb in nbrs {
-                let Ok(j) = points.binary_search(&nb) else {
-                    continue;
-                };
+            for &j in &neighbours[cur] {
+                let j = j as usize;
                 if assigned[j] {
                     continue;
                 }
@@ -346,6 +376,7 @@ pub fn analyze_context(
     let k = params.pca_neighbours.max(1);
     let mut nn_dist = Vec::with_capacity(points.len());
     let mut nbr_pts = Vec::with_capacity(k);
+    let mut knn = Vec::with_capacity(points.len());
     let curvature: Vec<f64> = points
         .iter()
         .map(|&i| {
@@ -356,7 +387,9 @@ pub fn analyze_context(
             }
             nbr_pts.clear();
             nbr_pts.extend(nbrs.iter().map(|n| surface.points[n.index]));
-            pca(&nbr_pts, viewpoint).map_or(0.0, |p| p.curvature)
+            let c = pca(&nbr_pts, viewpoint).map_or(0.0, |p| p.curvature);
+            knn.push(nbrs);
+            c
         })
         .collect();
     let surface_spacing = median(&mut nn_dist);
@@ -366,7 +399,23 @@ pub fn analyze_context(
         spacing
     };
     let growth_radius = params.growth_radius_factor * base;
-    let groups = grow_regions(surface, &points, &curvature, growth_radius, params.beta);
+    let growth_radius_sq = growth_radius * growth_radius;
+    // Growth neighbourhoods: PCA neighbours within the growth radius that are
+    // context points, as positions into `points` (ascending surface index).
+    let neighbours: Vec<Vec<u32>> = knn
+        .iter()
+        .map(|nbrs| {
+            let mut v: Vec<u32> = nbrs
+                .iter()
+                .filter(|n| n.distance_sq <= growth_radius_sq)
+                .filter_map(|n| points.binary_search(&n.index).ok().map(|j| j as u32))
+                .collect();
+            v.sort_unstable();
+            v
+        })
+        .collect();
+    drop(knn);
+    let groups = grow_regions(&points, &neighbours, &curvature, params.beta);
     let curvature_of = |i: usize| points.binary_search(&i).map_or(0.0, |j| curvature[j]);
     let clusters: Vec<Cluster> = groups
         .into_iter()
@@ -385,5 +434,31 @@ pub fn analyze_context(
         growth_radius,
         clusters,
         shape_index,
+    }
+}
+
+#[cfg(test)]
+mod context_points_tests {
+    use super::*;
+
+    #[test]
+    fn strided_queries_find_exactly_the_points_within_the_radius() {
+        let mut rng = crate::synth::fixtures::Rng::new(5);
+        let surface: Vec<P3> = (0..4000)
+            .map(|_| [rng.next_f64(), rng.next_f64(), 0.1 * rng.next_f64()])
+            .collect();
+        let s = Surface::new(surface.clone());
+        let contour: Vec<P3> = (0..37)
+            .map(|i| {
+                let t = i as f64 / 37.0 * std::f64::consts::TAU;
+                [0.5 + 0.3 * t.cos(), 0.5 + 0.2 * t.sin(), 0.05]
+            })
+            .collect();
+        let r = 0.07;
+        let brute: Vec<usize> = (0..surface.len())
+            .filter(|&i| contour.iter().any(|&p| dist_sq(surface[i], p) <= r * r))
+            .collect();
+        assert!(brute.len() > 100);
+        assert_eq!(context_points(&contour, &s, r), brute);
     }
 }
