@@ -16,6 +16,7 @@ pub mod characterize;
 pub mod classify;
 pub mod config;
 pub mod detect;
+pub mod eval;
 pub mod holes;
 pub mod io;
 pub mod mesh;

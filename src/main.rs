@@ -30,6 +30,87 @@ enum Command {
     Detect(Box<DetectArgs>),
     /// Choose the class threshold from JSON reports and a labels file.
     Calibrate(CalibrateArgs),
+    /// Generate labeled scenes with a virtual range scanner (EXR, PLY, labels).
+    Synth(SynthArgs),
+    /// Score detect reports against synth labels.
+    Eval(EvalArgs),
+}
+
+#[derive(Args)]
+struct SynthArgs {
+    /// Output folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// First seed; scene i has seed SEED + i [default: 0].
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Number of scenes [default: 10].
+    #[arg(long, default_value_t = 10)]
+    count: u64,
+    /// Image width, pixels [default: 256].
+    #[arg(long, default_value_t = 256)]
+    width: u32,
+    /// Image height, pixels [default: 192].
+    #[arg(long, default_value_t = 192)]
+    height: u32,
+}
+
+#[derive(Args)]
+struct EvalArgs {
+    /// Folder written by `lacuna synth` (its `*.labels.json` files).
+    #[arg(long, value_name = "DIR")]
+    data: PathBuf,
+    /// Folder of `detect --report` JSON files (`*.json`, `*.jsonl`), or one file.
+    #[arg(long, value_name = "DIR|FILE")]
+    reports: PathBuf,
+    /// Take the score and size thresholds from this earlier `eval --json` output
+    /// (a training run) instead of calibrating them here.
+    #[arg(long, value_name = "FILE")]
+    train: Option<PathBuf>,
+    /// Write the results as JSON.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write the matched holes as a labels TSV for `lacuna calibrate --labels`.
+    #[arg(long, value_name = "FILE")]
+    labels_out: Option<PathBuf>,
+    /// Labeled regions with fewer pixels are left out of the recall.
+    #[arg(long, default_value_t = 10)]
+    min_pixels: usize,
+}
+
+fn synth(a: &SynthArgs) -> Result<ExitCode> {
+    let p = lacuna::synth::SynthParams {
+        seed: a.seed,
+        count: a.count,
+        width: a.width,
+        height: a.height,
+    };
+    let mut log = |line: &str| eprintln!("{line}");
+    let s = lacuna::synth::synth(&a.out, &p, &mut log)?;
+    eprintln!(
+        "{} scenes: {} artifact and {} opening regions (not counting borders)",
+        s.scenes, s.artifacts, s.openings
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn eval(a: &EvalArgs) -> Result<ExitCode> {
+    let opts = lacuna::eval::EvalOptions {
+        min_pixels: a.min_pixels,
+        train: a.train.clone(),
+    };
+    let result = lacuna::eval::eval_dirs(&a.data, &a.reports, &opts)?;
+    print!("{}", lacuna::eval::render_table(&result));
+    if let Some(p) = &a.json {
+        let mut bytes = serde_json::to_vec_pretty(&result)?;
+        bytes.push(b'\n');
+        lacuna::io::atomic::write_atomic(&Target::Path(p.clone()), &bytes)?;
+    }
+    if let Some(p) = &a.labels_out {
+        let tsv = lacuna::eval::labels_tsv(&result);
+        lacuna::io::atomic::write_atomic(&Target::Path(p.clone()), tsv.as_bytes())?;
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 #[derive(Args)]
@@ -518,6 +599,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Detect(a) => detect(a),
         Command::Calibrate(a) => calibrate(a),
+        Command::Synth(a) => synth(a),
+        Command::Eval(a) => eval(a),
     };
     match result {
         Ok(code) => code,

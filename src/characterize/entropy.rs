@@ -138,7 +138,8 @@ fn mean_std(x: &[f64]) -> Option<Vec<f64>> {
     Some(x.iter().map(|v| (v - mean) / sd).collect())
 }
 
-fn ranks(x: &[f64]) -> Vec<f64> {
+/// Average ranks from 0 (ties share the mean of their ranks).
+pub(crate) fn ranks(x: &[f64]) -> Vec<f64> {
     let mut idx: Vec<usize> = (0..x.len()).collect();
     idx.sort_by(|&a, &b| x[a].total_cmp(&x[b]).then(a.cmp(&b)));
     let mut out = vec![0.0; x.len()];

@@ -1,3 +1,226 @@
 //! Generated range views with known truth, for tests, benchmarks and examples.
+//!
+//! * [`fixtures`]: analytic test fixtures (planar grids with gaps, two planes).
+//! * The virtual range scanner behind `lacuna synth`: [`scene`] (objects, sensor,
+//!   the seeded scene generator), [`raycast`] (shapes and rays), [`sensor`] (what
+//!   each pixel measures and why it may not), [`labels`] (the truth: hole regions,
+//!   label image), [`obj`] (the OBJ reader for the shipped meshes).
+//!
+//! [`scene_files`] renders one scene into its four files (EXR depth map, scattered
+//! PLY, labels JSON, label image), [`synth`] writes a seed range into a folder.
+//! The file formats are described in `docs/BENCHMARK.md`.
 
 pub mod fixtures;
+pub mod labels;
+pub mod obj;
+pub mod raycast;
+pub mod scene;
+pub mod sensor;
+
+use std::io::Cursor;
+use std::path::Path;
+
+use thiserror::Error;
+
+use crate::io::atomic::{Target, WriteError, write_atomic};
+
+/// Why `synth` failed.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SynthError {
+    /// A file could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// The EXR encoder failed.
+    #[error("{name}: cannot encode the EXR depth map: {message}")]
+    Exr {
+        /// Scene name.
+        name: String,
+        /// The encoder's message.
+        message: String,
+    },
+    /// The output folder could not be created.
+    #[error("{path}: cannot create the folder: {source}")]
+    Folder {
+        /// The folder.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// Bad parameters.
+    #[error("{0}")]
+    Params(String),
+}
+
+/// Parameters of [`synth`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthParams {
+    /// First seed.
+    pub seed: u64,
+    /// Number of scenes (seeds `seed .. seed + count`).
+    pub count: u64,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+}
+
+impl Default for SynthParams {
+    fn default() -> Self {
+        SynthParams {
+            seed: 0,
+            count: 10,
+            width: 256,
+            height: 192,
+        }
+    }
+}
+
+/// The encoded files of one scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneFiles {
+    /// Scene name (file stem).
+    pub name: String,
+    /// `NAME.exr`: planar depth, channel `Z`, 0 = no data.
+    pub exr: Vec<u8>,
+    /// `NAME.ply`: the jittered scattered points, binary little endian float x y z.
+    pub ply: Vec<u8>,
+    /// `NAME.labels.json`: the [`labels::Labels`].
+    pub labels: Vec<u8>,
+    /// `NAME.labels.pgm`: the label image.
+    pub label_image: Vec<u8>,
+    /// The truth, decoded.
+    pub truth: labels::Truth,
+}
+
+/// The file stem of the scene of `seed`.
+pub fn scene_name(seed: u64) -> String {
+    format!("scene-{seed:05}")
+}
+
+/// Encodes planar depths as a one-channel (`Z`, f32) EXR.
+pub fn encode_exr(width: u32, height: u32, depth: &[f32]) -> Result<Vec<u8>, String> {
+    use ::exr::prelude::*;
+    let ch = AnyChannel::new("Z", FlatSamples::F32(depth.to_vec()));
+    let image = Image::from_channels(
+        (width as usize, height as usize),
+        AnyChannels::sort(SmallVec::from_vec(vec![ch])),
+    );
+    let mut out = Cursor::new(Vec::new());
+    image
+        .write()
+        .non_parallel()
+        .to_buffered(&mut out)
+        .map_err(|e| e.to_string())?;
+    Ok(out.into_inner())
+}
+
+/// Encodes points as a binary little-endian PLY with float x y z.
+pub fn encode_points_ply(points: &[[f32; 3]], comment: &str) -> Vec<u8> {
+    let mut out = format!(
+        "ply\nformat binary_little_endian 1.0\ncomment {comment}\nelement vertex {}\n\
+         property float x\nproperty float y\nproperty float z\nend_header\n",
+        points.len()
+    )
+    .into_bytes();
+    for p in points {
+        for c in p {
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    out
+}
+
+/// Renders `scene` and encodes its files under the stem `name`.
+pub fn scene_files(scene: &scene::Scene, name: &str) -> Result<SceneFiles, SynthError> {
+    let render = sensor::render(scene);
+    let truth = labels::label(scene, &render, name);
+    let exr = encode_exr(render.width, render.height, &render.depth).map_err(|message| {
+        SynthError::Exr {
+            name: name.to_string(),
+            message,
+        }
+    })?;
+    let ply = encode_points_ply(
+        &render.points,
+        &format!("lacuna synth {name}, camera at the origin, OpenCV frame"),
+    );
+    let mut labels = serde_json::to_vec_pretty(&truth.labels).unwrap_or_default();
+    labels.push(b'\n');
+    let label_image = labels::encode_pgm(render.width, render.height, &truth.image);
+    Ok(SceneFiles {
+        name: name.to_string(),
+        exr,
+        ply,
+        labels,
+        label_image,
+        truth,
+    })
+}
+
+/// Writes the four files of a scene into `dir` (atomically, one by one).
+pub fn write_scene(dir: &Path, files: &SceneFiles) -> Result<(), SynthError> {
+    let n = &files.name;
+    for (suffix, bytes) in [
+        ("exr", &files.exr),
+        ("ply", &files.ply),
+        ("labels.pgm", &files.label_image),
+        ("labels.json", &files.labels),
+    ] {
+        write_atomic(&Target::Path(dir.join(format!("{n}.{suffix}"))), bytes)?;
+    }
+    Ok(())
+}
+
+/// What [`synth`] wrote.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SynthSummary {
+    /// Scenes written.
+    pub scenes: usize,
+    /// Non-border artifact regions.
+    pub artifacts: usize,
+    /// Non-border opening regions.
+    pub openings: usize,
+}
+
+/// Generates the scenes of seeds `seed .. seed + count` into `dir` (created if
+/// missing); `log` gets one line per scene.
+pub fn synth(
+    dir: &Path,
+    p: &SynthParams,
+    log: &mut dyn FnMut(&str),
+) -> Result<SynthSummary, SynthError> {
+    if p.width < 8 || p.height < 8 || p.width > 8192 || p.height > 8192 {
+        return Err(SynthError::Params(format!(
+            "image size {}x{} is outside 8..8192",
+            p.width, p.height
+        )));
+    }
+    std::fs::create_dir_all(dir).map_err(|source| SynthError::Folder {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    let mut summary = SynthSummary::default();
+    for seed in p.seed..p.seed.saturating_add(p.count) {
+        let s = scene::random_scene(seed, p.width, p.height);
+        let name = scene_name(seed);
+        let files = scene_files(&s, &name)?;
+        write_scene(dir, &files)?;
+        let holes = files.truth.labels.regions.iter().filter(|r| !r.border);
+        let (a, o) = holes.fold((0, 0), |(a, o), r| {
+            if r.label == "artifact" {
+                (a + 1, o)
+            } else {
+                (a, o + 1)
+            }
+        });
+        summary.scenes += 1;
+        summary.artifacts += a;
+        summary.openings += o;
+        log(&format!(
+            "{name}: {} objects, {a} artifact and {o} opening regions",
+            s.objects.len()
+        ));
+    }
+    Ok(summary)
+}

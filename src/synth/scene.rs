@@ -1,0 +1,473 @@
+//! Scenes of the virtual range scanner: objects (placed shapes with material
+//! patches), the sensor's settings, and the seeded random generator of benchmark
+//! scenes.
+//!
+//! The camera sits at the origin, OpenCV frame (x right, y down, z forward); the
+//! structured-light projector sits at `sensor.projector` (a baseline along x).
+//! Every random choice comes from one SplitMix64 stream seeded by the scene's seed,
+//! so a seed always gives the same scene.
+
+use std::f64::consts::PI;
+
+use super::fixtures::Rng;
+use super::obj::parse_obj;
+use super::raycast::{Cutout, Frame, Placed, Shape, TriMeshShape, V3, add, normalize, scale, sub};
+
+/// Why a material patch returns no data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PatchKind {
+    /// Dark (absorbing) material: no return anywhere on the patch.
+    Dark,
+    /// Specular material: no return where the view is within
+    /// `sensor.specular_deg` of the mirror direction (saturation).
+    Specular,
+    /// Dim material: its maximum range is shorter than its distance, so it is
+    /// out of range.
+    Dim,
+}
+
+/// A patch of material with a ragged edge: points within
+/// `radius (1 + sum_k a_k sin(k theta + phase_k))` of `center`, `theta` the angle
+/// around the camera ray through the center.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Patch {
+    /// What the material does.
+    pub kind: PatchKind,
+    /// Center, world frame.
+    pub center: V3,
+    /// Mean radius, metres.
+    pub radius: f64,
+    /// `(amplitude, phase)` of harmonics `k = 2, 3, ...`.
+    pub harmonics: Vec<(f64, f64)>,
+}
+
+impl Patch {
+    /// Whether world point `p` is on the patch.
+    pub fn contains(&self, p: V3) -> bool {
+        let off = sub(p, self.center);
+        let d2 = off[0] * off[0] + off[1] * off[1] + off[2] * off[2];
+        let rmax = self.radius * (1.0 + self.harmonics.iter().map(|h| h.0).sum::<f64>());
+        if d2 > rmax * rmax {
+            return false;
+        }
+        let ray = normalize(self.center);
+        let e1 = normalize(super::raycast::cross(ray, [0.0, 1.0, 0.0]));
+        let e2 = super::raycast::cross(e1, ray);
+        let theta = super::raycast::dot(off, e2).atan2(super::raycast::dot(off, e1));
+        let r = self.radius
+            * (1.0
+                + self
+                    .harmonics
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (a, ph))| a * ((i as f64 + 2.0) * theta + ph).sin())
+                    .sum::<f64>());
+        d2 < r * r
+    }
+}
+
+/// One object of a scene.
+#[derive(Debug, Clone)]
+pub struct Object {
+    /// A name for the labels (`wall`, `plate`, `suzanne`, ...).
+    pub name: String,
+    /// The placed shape.
+    pub placed: Placed,
+    /// Material patches (dropouts).
+    pub patches: Vec<Patch>,
+}
+
+/// Sensor settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensor {
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Horizontal field of view, degrees (SPEC intrinsics).
+    pub hfov: f64,
+    /// Projector position (structured light); `None`: no shadows.
+    pub projector: Option<V3>,
+    /// Returns beyond this range (metres, along the ray) are lost.
+    pub max_range: f64,
+    /// Incidence angles above this (degrees from the normal) return nothing.
+    pub grazing_deg: f64,
+    /// Specular patches saturate within this angle of normal incidence, degrees.
+    pub specular_deg: f64,
+    /// Depth noise standard deviation is `noise * z^2` (metres).
+    pub noise: f64,
+    /// Depth is quantized to steps of `quantization * z^2` (0: off).
+    pub quantization: f64,
+}
+
+impl Default for Sensor {
+    fn default() -> Self {
+        Sensor {
+            width: 64,
+            height: 48,
+            hfov: 60.0,
+            projector: None,
+            max_range: 10.0,
+            grazing_deg: 80.0,
+            specular_deg: 30.0,
+            noise: 0.0,
+            quantization: 0.0,
+        }
+    }
+}
+
+/// A scene: the sensor and its objects.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The seed that generated it (0 for hand-made scenes).
+    pub seed: u64,
+    /// The sensor.
+    pub sensor: Sensor,
+    /// The objects.
+    pub objects: Vec<Object>,
+}
+
+/// A mesh shipped in `data/meshes/` (see `data/CREDITS.md`).
+struct MeshAsset {
+    name: &'static str,
+    text: &'static str,
+    /// Rotation `(yaw, pitch, roll)` bringing the model upright and facing the camera.
+    base: (f64, f64, f64),
+    /// Keep only the largest connected component (Suzanne without her eyes).
+    largest_only: bool,
+}
+
+const MESHES: [MeshAsset; 3] = [
+    MeshAsset {
+        name: "suzanne",
+        text: include_str!("../../data/meshes/suzanne.obj"),
+        base: (0.0, PI, 0.0),
+        largest_only: true,
+    },
+    MeshAsset {
+        name: "mug",
+        text: include_str!("../../data/meshes/mug.obj"),
+        base: (0.0, PI / 2.0, 0.0),
+        largest_only: false,
+    },
+    MeshAsset {
+        name: "teapot",
+        text: include_str!("../../data/meshes/teapot.obj"),
+        base: (0.0, PI, 0.0),
+        largest_only: false,
+    },
+];
+
+/// The names of the shipped meshes.
+pub fn mesh_names() -> Vec<&'static str> {
+    MESHES.iter().map(|m| m.name).collect()
+}
+
+/// The shipped mesh `name`, scaled to `size` (largest extent, metres), placed by
+/// `frame` after its base rotation; `None` for an unknown name.
+pub fn mesh_object(name: &str, size: f64, frame: Frame) -> Option<Object> {
+    let asset = MESHES.iter().find(|m| m.name == name)?;
+    let mut m = parse_obj(asset.text).ok()?;
+    if asset.largest_only {
+        m = m.largest_component();
+    }
+    let m = m.normalized(size);
+    let base = Frame::new([0.0; 3], asset.base.0, asset.base.1, asset.base.2);
+    let vertices = m
+        .vertices
+        .iter()
+        .map(|&p| frame.dir_to_world(base.dir_to_world(p)))
+        .collect();
+    Some(Object {
+        name: name.to_string(),
+        placed: Placed {
+            shape: Shape::Mesh(Box::new(TriMeshShape::new(vertices, m.triangles))),
+            frame: Frame {
+                origin: frame.origin,
+                rot: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            },
+        },
+        patches: Vec::new(),
+    })
+}
+
+/// A wall facing the camera at depth `z` (a large plate).
+pub fn wall(z: f64, yaw: f64) -> Object {
+    Object {
+        name: "wall".into(),
+        placed: Placed {
+            shape: Shape::Plate {
+                half: [50.0, 50.0],
+                cutouts: Vec::new(),
+            },
+            frame: Frame::new([0.0, 0.0, z], yaw, 0.0, 0.0),
+        },
+        patches: Vec::new(),
+    }
+}
+
+fn range(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * rng.next_f64()
+}
+
+fn pick(rng: &mut Rng, n: usize) -> usize {
+    ((rng.next_f64() * n as f64) as usize).min(n.saturating_sub(1))
+}
+
+/// A random cutout of overall radius about `size`, centred at `c`.
+fn random_cutout(rng: &mut Rng, c: [f64; 2], size: f64) -> Cutout {
+    let angle = range(rng, 0.0, PI);
+    match pick(rng, 4) {
+        0 => Cutout::Circle { c, r: size },
+        1 => Cutout::Ellipse {
+            c,
+            a: size,
+            b: size * range(rng, 0.4, 0.8),
+            angle,
+        },
+        2 => {
+            let r = size * range(rng, 0.25, 0.45);
+            Cutout::Slot {
+                c,
+                half_len: size - r,
+                r,
+                angle,
+            }
+        }
+        _ => {
+            let half = [size, size * range(rng, 0.45, 0.9)];
+            Cutout::RoundRect {
+                c,
+                half,
+                r: half[1] * range(rng, 0.2, 0.6),
+                angle,
+            }
+        }
+    }
+}
+
+/// Up to `n` non-overlapping cutouts inside `|x| < half[0]`, `|y| < half[1]`.
+fn random_cutouts(rng: &mut Rng, half: [f64; 2], n: usize) -> Vec<Cutout> {
+    let mut placed: Vec<([f64; 2], f64)> = Vec::new();
+    let mut out = Vec::new();
+    for _ in 0..n * 20 {
+        if out.len() >= n {
+            break;
+        }
+        // small openings are common, large ones rare (log-uniform)
+        let size = (range(rng, 0.018f64.ln(), 0.22f64.ln())).exp();
+        let m = [half[0] - size * 1.3, half[1] - size * 1.3];
+        if m[0] <= 0.0 || m[1] <= 0.0 {
+            continue;
+        }
+        let c = [range(rng, -m[0], m[0]), range(rng, -m[1], m[1])];
+        if placed
+            .iter()
+            .any(|(p, s)| (p[0] - c[0]).hypot(p[1] - c[1]) < (s + size) * 1.3)
+        {
+            continue;
+        }
+        placed.push((c, size));
+        out.push(random_cutout(rng, c, size));
+    }
+    out
+}
+
+fn random_patch(rng: &mut Rng, center: V3) -> Patch {
+    let kind = match pick(rng, 3) {
+        0 => PatchKind::Dark,
+        1 => PatchKind::Specular,
+        _ => PatchKind::Dim,
+    };
+    let nh = 2 + pick(rng, 8);
+    let harmonics = (0..nh)
+        .map(|k| {
+            (
+                range(rng, 0.0, 0.25) / (1.0 + k as f64 * 0.5),
+                range(rng, 0.0, 2.0 * PI),
+            )
+        })
+        .collect();
+    Patch {
+        kind,
+        center,
+        radius: (range(rng, 0.02f64.ln(), 0.3f64.ln())).exp(),
+        harmonics,
+    }
+}
+
+/// A random position in front of the camera at depth `z`, inside the central
+/// `spread` of the view.
+fn in_view(rng: &mut Rng, z: f64, s: &Sensor, spread: f64) -> V3 {
+    let tx = (s.hfov.to_radians() / 2.0).tan();
+    let ty = tx * s.height as f64 / s.width as f64;
+    [
+        z * tx * range(rng, -spread, spread),
+        z * ty * range(rng, -spread, spread),
+        z,
+    ]
+}
+
+/// The benchmark scene of `seed`, rendered at `width` x `height`.
+///
+/// Walls (sometimes beyond range), floors, plates and cylindrical shells with
+/// designed openings, spheres, boxes, cylinders and shipped meshes, at several
+/// depths and tilts; dark, specular and dim patches with ragged edges; a
+/// projector baseline of 4-15 cm on either side; depth noise and quantization
+/// growing with `z^2`.
+pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
+    let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
+    let side = if rng.next_f64() < 0.5 { 1.0 } else { -1.0 };
+    let sensor = Sensor {
+        width,
+        height,
+        hfov: 60.0,
+        projector: Some([side * range(&mut rng, 0.04, 0.15), 0.0, 0.0]),
+        max_range: range(&mut rng, 5.5, 9.0),
+        grazing_deg: range(&mut rng, 72.0, 82.0),
+        specular_deg: range(&mut rng, 15.0, 35.0),
+        noise: range(&mut rng, 0.0005, 0.002),
+        quantization: range(&mut rng, 0.0, 0.0015),
+    };
+    let mut objects = Vec::new();
+    if rng.next_f64() < 0.8 {
+        let z = range(&mut rng, 3.0, 6.0);
+        objects.push(wall(z, range(&mut rng, -0.35, 0.35)));
+    }
+    if rng.next_f64() < 0.4 {
+        objects.push(Object {
+            name: "floor".into(),
+            placed: Placed {
+                shape: Shape::Plate {
+                    half: [50.0, 50.0],
+                    cutouts: Vec::new(),
+                },
+                frame: Frame::new(
+                    [0.0, range(&mut rng, 0.9, 1.5), 5.0],
+                    0.0,
+                    PI / 2.0 + range(&mut rng, -0.1, 0.1),
+                    0.0,
+                ),
+            },
+            patches: Vec::new(),
+        });
+    }
+    let n = 2 + pick(&mut rng, 4);
+    for _ in 0..n {
+        let z = range(&mut rng, 1.2, 3.2);
+        let pos = in_view(&mut rng, z, &sensor, 0.55);
+        let frame = Frame::new(
+            pos,
+            range(&mut rng, -0.9, 0.9),
+            range(&mut rng, -0.6, 0.6),
+            range(&mut rng, -PI, PI),
+        );
+        let obj = match pick(&mut rng, 10) {
+            0..=2 => {
+                let half = [range(&mut rng, 0.25, 0.7), range(&mut rng, 0.2, 0.6)];
+                let k = 1 + pick(&mut rng, 3);
+                let cutouts = random_cutouts(&mut rng, half, k);
+                ("plate", Shape::Plate { half, cutouts })
+            }
+            3..=4 => {
+                let radius = range(&mut rng, 0.3, 1.2);
+                let half_angle = range(&mut rng, 0.4, 1.1);
+                let half_height = range(&mut rng, 0.2, 0.55);
+                let k = 1 + pick(&mut rng, 2);
+                let cutouts = random_cutouts(&mut rng, [radius * half_angle, half_height], k);
+                // concave (seen from inside) half of the time
+                let frame = if rng.next_f64() < 0.5 {
+                    Frame::new(pos, PI + range(&mut rng, -0.5, 0.5), 0.0, 0.0)
+                } else {
+                    Frame::new(pos, range(&mut rng, -0.5, 0.5), 0.0, 0.0)
+                };
+                objects.push(Object {
+                    name: "shell".into(),
+                    placed: Placed {
+                        shape: Shape::Shell {
+                            radius,
+                            half_angle,
+                            half_height,
+                            cutouts,
+                        },
+                        frame,
+                    },
+                    patches: Vec::new(),
+                });
+                continue;
+            }
+            5 => (
+                "sphere",
+                Shape::Sphere {
+                    radius: range(&mut rng, 0.1, 0.4),
+                },
+            ),
+            6 => (
+                "box",
+                Shape::Cuboid {
+                    half: [
+                        range(&mut rng, 0.08, 0.35),
+                        range(&mut rng, 0.08, 0.35),
+                        range(&mut rng, 0.08, 0.35),
+                    ],
+                },
+            ),
+            7 => (
+                "cylinder",
+                Shape::Cylinder {
+                    radius: range(&mut rng, 0.08, 0.3),
+                    half_height: range(&mut rng, 0.1, 0.4),
+                },
+            ),
+            _ => {
+                let names = mesh_names();
+                let name = names[pick(&mut rng, names.len())];
+                let f = Frame::new(
+                    pos,
+                    range(&mut rng, -0.7, 0.7),
+                    range(&mut rng, -0.4, 0.4),
+                    range(&mut rng, -0.2, 0.2),
+                );
+                if let Some(o) = mesh_object(name, range(&mut rng, 0.5, 1.1), f) {
+                    objects.push(o);
+                }
+                continue;
+            }
+        };
+        objects.push(Object {
+            name: obj.0.into(),
+            placed: Placed {
+                shape: obj.1,
+                frame,
+            },
+            patches: Vec::new(),
+        });
+    }
+    // material patches on visible surfaces: aim at a random pixel, patch where it hits
+    let count = pick(&mut rng, 5);
+    for _ in 0..count {
+        let target = in_view(&mut rng, 1.0, &sensor, 0.8);
+        let d = normalize(target);
+        let mut best: Option<(usize, f64)> = None;
+        for (i, o) in objects.iter().enumerate() {
+            if let Some(h) = o
+                .placed
+                .hits([0.0; 3], d)
+                .iter()
+                .find(|h| h.cutout.is_none())
+                && best.is_none_or(|b| h.t < b.1)
+            {
+                best = Some((i, h.t));
+            }
+        }
+        if let Some((i, t)) = best {
+            let p = random_patch(&mut rng, add([0.0; 3], scale(d, t)));
+            objects[i].patches.push(p);
+        }
+    }
+    Scene {
+        seed,
+        sensor,
+        objects,
+    }
+}

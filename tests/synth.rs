@@ -1,0 +1,160 @@
+//! The virtual range scanner's labels on small hand-checked scenes, and the
+//! generator's determinism and class mix.
+
+use lacuna::synth::labels::{Region, decode_pgm};
+use lacuna::synth::raycast::{Cutout, Frame, Placed, Shape};
+use lacuna::synth::scene::{Object, Scene, Sensor, mesh_object, random_scene, wall};
+use lacuna::synth::{scene_files, scene_name};
+
+fn holes(regions: &[Region]) -> Vec<&Region> {
+    regions.iter().filter(|r| !r.border).collect()
+}
+
+fn object(name: &str, shape: Shape, frame: Frame) -> Object {
+    Object {
+        name: name.into(),
+        placed: Placed { shape, frame },
+        patches: Vec::new(),
+    }
+}
+
+#[test]
+fn plate_with_one_round_opening_and_nothing_behind_has_exactly_one_opening() {
+    let plate = object(
+        "plate",
+        Shape::Plate {
+            half: [0.5, 0.4],
+            cutouts: vec![Cutout::Circle {
+                c: [0.1, 0.05],
+                r: 0.12,
+            }],
+        },
+        Frame::new([0.0, 0.0, 2.0], 0.3, -0.2, 0.0),
+    );
+    let scene = Scene {
+        seed: 0,
+        sensor: Sensor {
+            projector: Some([0.08, 0.0, 0.0]),
+            ..Sensor::default()
+        },
+        objects: vec![plate],
+    };
+    let files = scene_files(&scene, "plate").unwrap();
+    let h = holes(&files.truth.labels.regions);
+    assert_eq!(h.len(), 1, "{h:#?}");
+    assert_eq!(h[0].label, "opening");
+    assert_eq!(h[0].cause, "plate_opening");
+    assert_eq!(h[0].shape.as_deref(), Some("circle"));
+    assert_eq!(h[0].behind.as_deref(), Some("nothing"));
+    // r = 0.12 m at 2 m, fx = 32 / tan 30: radius ~ 1.7 px... about 5 px wide
+    assert!(h[0].pixels >= 10 && h[0].pixels <= 60, "{}", h[0].pixels);
+    // the background around the plate is out of range and touches the border
+    assert!(files.truth.labels.regions.iter().any(|r| r.border));
+    // the label image holds the region ids
+    let (w, hgt, ids) = decode_pgm(&files.label_image).unwrap();
+    assert_eq!((w, hgt), (64, 48));
+    assert_eq!(ids.iter().filter(|&&i| i == h[0].id).count(), h[0].pixels);
+}
+
+#[test]
+fn box_before_a_wall_casts_one_shadow_away_from_the_projector() {
+    for side in [1.0, -1.0] {
+        let boxed = object(
+            "box",
+            Shape::Cuboid {
+                half: [0.3, 0.3, 0.1],
+            },
+            Frame::new([0.0, 0.0, 2.0], 0.0, 0.0, 0.0),
+        );
+        let scene = Scene {
+            seed: 0,
+            sensor: Sensor {
+                projector: Some([0.1 * side, 0.0, 0.0]),
+                ..Sensor::default()
+            },
+            objects: vec![wall(4.0, 0.0), boxed],
+        };
+        let files = scene_files(&scene, "box").unwrap();
+        let labels = &files.truth.labels;
+        let h = holes(&labels.regions);
+        assert_eq!(h.len(), 1, "{h:#?}");
+        assert_eq!(h[0].label, "artifact");
+        assert_eq!(h[0].cause, "shadow");
+        assert_eq!(h[0].object, "wall");
+        // the box's front face spans u = cx +- fx * 0.3 / 1.9
+        let k = labels.intrinsics;
+        let (left, right) = (k.cx - k.fx * 0.3 / 1.9, k.cx + k.fx * 0.3 / 1.9);
+        if side > 0.0 {
+            assert!(h[0].centroid[0] < left, "{:?} {left}", h[0].centroid);
+        } else {
+            assert!(h[0].centroid[0] > right, "{:?} {right}", h[0].centroid);
+        }
+    }
+}
+
+#[test]
+fn suzannes_eye_sockets_are_mesh_openings() {
+    let s = mesh_object("suzanne", 1.0, Frame::new([0.0, 0.0, 1.6], 0.0, 0.0, 0.0)).unwrap();
+    let scene = Scene {
+        seed: 0,
+        sensor: Sensor {
+            width: 96,
+            height: 72,
+            ..Sensor::default()
+        },
+        objects: vec![s],
+    };
+    let files = scene_files(&scene, "suzanne").unwrap();
+    let eyes: Vec<&Region> = holes(&files.truth.labels.regions)
+        .into_iter()
+        .filter(|r| r.cause == "mesh_opening" && r.pixels >= 5)
+        .collect();
+    assert_eq!(eyes.len(), 2, "{:#?}", files.truth.labels.regions);
+    // side by side, in the upper half of the head
+    assert!((eyes[0].centroid[1] - eyes[1].centroid[1]).abs() < 6.0);
+    assert!((eyes[0].centroid[0] - eyes[1].centroid[0]).abs() > 8.0);
+}
+
+#[test]
+fn scenes_are_deterministic_and_mix_classes_with_overlapping_sizes() {
+    let a = scene_files(&random_scene(3, 64, 48), &scene_name(3)).unwrap();
+    let b = scene_files(&random_scene(3, 64, 48), &scene_name(3)).unwrap();
+    assert_eq!(a, b);
+    let mut art = Vec::new();
+    let mut open = Vec::new();
+    for seed in 0..12 {
+        let f = scene_files(&random_scene(seed, 96, 72), &scene_name(seed)).unwrap();
+        for r in holes(&f.truth.labels.regions) {
+            if r.pixels >= 10 {
+                if r.label == "artifact" {
+                    art.push(r.pixels);
+                } else {
+                    open.push(r.pixels);
+                }
+            }
+        }
+    }
+    assert!(!art.is_empty() && !open.is_empty(), "{art:?} {open:?}");
+    let max = |v: &[usize]| v.iter().copied().max().unwrap_or(0);
+    let min = |v: &[usize]| v.iter().copied().min().unwrap_or(0);
+    // small openings and large artifacts both exist: size alone cannot separate
+    assert!(
+        min(&open) < max(&art) && min(&art) < max(&open),
+        "{art:?} {open:?}"
+    );
+}
+
+#[test]
+fn exr_and_ply_read_back_with_the_scene_geometry() {
+    let f = scene_files(&random_scene(5, 64, 48), "s").unwrap();
+    let exr =
+        lacuna::io::read_views_from_bytes("s.exr", f.exr.clone(), &Default::default()).unwrap();
+    let ply =
+        lacuna::io::read_views_from_bytes("s.ply", f.ply.clone(), &Default::default()).unwrap();
+    assert_eq!(exr.len(), 1);
+    assert_eq!(ply.len(), 1);
+    // every valid pixel is a point; the jittered rays give about as many
+    let n = exr[0].points.len() as f64;
+    assert!(n > 100.0);
+    assert!((ply[0].points.len() as f64 - n).abs() < 0.1 * n);
+}
