@@ -14,15 +14,17 @@ use crate::characterize::Features;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
-    /// `artifact` when the score exceeds this (default 3.1, the paper's own
-    /// threshold; provisional until calibrated on labeled data with
-    /// `lacuna calibrate`, see `docs/ALGORITHM.md`).
+    /// `artifact` when the score exceeds this (default 0.0168: `lacuna calibrate`
+    /// on the labeled benchmark's training scenes, EXR and PLY pooled, with the
+    /// shipped characterization defaults; docs/BENCHMARK.md has the command. The
+    /// paper's 3.1 belongs to its data and estimator: every score of the benchmark
+    /// is below it).
     pub threshold: f64,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { threshold: 3.1 }
+        Params { threshold: 0.0168 }
     }
 }
 

@@ -226,6 +226,10 @@ pub struct CauseRow {
     pub size_auc: Option<f64>,
     /// Fraction the in-force size rule (the better direction) classifies right.
     pub size_accuracy: Option<f64>,
+    /// AUC of each cue alone, same samples: `torsion_entropy`, `tangent_entropy`,
+    /// `abs_shape_index` (0 where undefined).
+    #[serde(default)]
+    pub cue_auc: BTreeMap<String, Option<f64>>,
 }
 
 /// Spearman rank correlations with the contour length.
@@ -274,7 +278,18 @@ pub struct FormatResult {
     pub causes: Vec<CauseRow>,
     /// Rank correlations with the contour length.
     pub length_correlation: LengthCorrelation,
+    /// AUC of each cue alone over all scored holes (see [`CauseRow::cue_auc`]).
+    #[serde(default)]
+    pub cue_auc: BTreeMap<String, Option<f64>>,
 }
+
+/// The cues of the paper's irregularity, each alone (higher = artifact).
+type Cue = (&'static str, fn(&MatchedHole) -> f64);
+const CUES: [Cue; 3] = [
+    ("torsion_entropy", |h| h.torsion_entropy.unwrap_or(0.0)),
+    ("tangent_entropy", |h| h.tangent_entropy.unwrap_or(0.0)),
+    ("abs_shape_index", |h| h.shape_index.map_or(0.0, f64::abs)),
+];
 
 /// The whole evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -644,6 +659,24 @@ fn train_thresholds(train: &EvalResult) -> TrainThresholds {
         .collect()
 }
 
+fn cue_aucs(set: &[&&MatchedHole], two_classes: bool) -> BTreeMap<String, Option<f64>> {
+    CUES.iter()
+        .map(|(name, f)| {
+            let samples: Vec<LabeledScore> = set
+                .iter()
+                .map(|h| LabeledScore {
+                    score: f(h),
+                    artifact: h.label.as_deref() == Some("artifact"),
+                })
+                .collect();
+            (
+                name.to_string(),
+                two_classes.then(|| auc(&samples)).flatten(),
+            )
+        })
+        .collect()
+}
+
 /// Evaluates one format.
 fn evaluate_format(
     format: &str,
@@ -760,6 +793,7 @@ fn evaluate_format(
                 _ => None,
             },
             size_auc: two_classes.then(|| auc(&by(&larger, &mixed))).flatten(),
+            cue_auc: cue_aucs(&mixed, two_classes),
             size_accuracy: size_best.and_then(|(t, small_dir)| {
                 right(&|h| {
                     if small_dir {
@@ -803,6 +837,7 @@ fn evaluate_format(
         size_larger,
         size_smaller,
         causes,
+        cue_auc: cue_aucs(&scored, true),
         length_correlation: LengthCorrelation {
             torsion_entropy: pairs(&|h| h.torsion_entropy),
             tangent_entropy: pairs(&|h| h.tangent_entropy),
@@ -949,10 +984,17 @@ pub fn render_table(r: &EvalResult) -> String {
             f3(lc.tangent_entropy),
             f3(lc.score)
         );
-        s += "label     cause           regions detected holes med.len score.acc score.AUC score.bal size.AUC size.acc\n";
+        let cue = |m: &BTreeMap<String, Option<f64>>| {
+            CUES.iter()
+                .map(|(n, _)| format!("{:>8}", f3(m.get(*n).copied().flatten())))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        s += &format!("cue AUC alone (S_tau, S_T, |SI|): {}\n", cue(&f.cue_auc));
+        s += "label     cause           regions detected holes med.len score.acc score.AUC score.bal size.AUC size.acc   S_tau      S_T     |SI|\n";
         for c in &f.causes {
             s += &format!(
-                "{:<9} {:<15} {:>7} {:>8} {:>5} {:>7} {:>9} {:>9} {:>9} {:>8} {:>8}\n",
+                "{:<9} {:<15} {:>7} {:>8} {:>5} {:>7} {:>9} {:>9} {:>9} {:>8} {:>8} {}\n",
                 c.label,
                 c.cause,
                 c.regions,
@@ -964,7 +1006,8 @@ pub fn render_table(r: &EvalResult) -> String {
                 f3(c.score_auc),
                 f3(c.score_balanced_accuracy),
                 f3(c.size_auc),
-                f3(c.size_accuracy)
+                f3(c.size_accuracy),
+                cue(&c.cue_auc)
             );
         }
         s += "\n";

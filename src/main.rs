@@ -300,7 +300,7 @@ struct DetectArgs {
     estimator: Option<String>,
 
     #[arg(long, value_name = "mean_std|median_mad|rank", help_heading = "Characterization",
-          help = dflt("standardization before the estimator", "mean_std"))]
+          help = dflt("standardization before the estimator", "rank"))]
     standardize: Option<String>,
 
     #[arg(long, value_name = "FACTOR", help_heading = "Characterization",
@@ -332,7 +332,7 @@ struct DetectArgs {
     min_points: Option<usize>,
 
     #[arg(long, help_heading = "Characterization",
-          help = dflt("artifact when the score exceeds this (the paper's 3.1, until calibrated)", defaults().classify.threshold))]
+          help = dflt("artifact when the score exceeds this (calibrated on the synth benchmark; the paper's is 3.1)", defaults().classify.threshold))]
     threshold: Option<f64>,
 }
 

@@ -519,7 +519,7 @@ fn params_round_trip_through_json_with_defaults() {
     let back: Params = serde_json::from_value(serde_json::to_value(&p).unwrap()).unwrap();
     assert_eq!(back, p);
     let c: classify::Params = serde_json::from_str("{}").unwrap();
-    assert_eq!(c.threshold, 3.1);
+    assert_eq!(c.threshold, classify::Params::default().threshold);
 }
 
 // ---------------------------------------------------------------- calibrate

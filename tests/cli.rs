@@ -90,7 +90,7 @@ fn help_explains_every_flag_with_its_default() {
     }
     for default in [
         "[default: 3]",
-        "[default: 0.03]",
+        "[default: 0.05]",
         "[default: 12]",
         "[default: 60]",
         "[default: 2]",

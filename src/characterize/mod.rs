@@ -48,7 +48,8 @@ pub struct Params {
     /// Conditional-entropy estimator (default `binned`, the paper's, until the
     /// labeled benchmark picks one).
     pub estimator: Estimator,
-    /// Standardization before the estimator (default `mean_std`, the paper's).
+    /// Standardization before the estimator (default `rank`, chosen on the
+    /// labeled benchmark, docs/BENCHMARK.md; `mean_std` is the paper's).
     pub standardize: Standardize,
     /// Context radius as a multiple of the contour's median 3D point spacing
     /// (default 8, SPEC).
@@ -56,10 +57,10 @@ pub struct Params {
     /// Neighbours `k` of the per-point PCA, the point itself included (default 16).
     pub pca_neighbours: usize,
     /// Region growing: a candidate joins a cluster while the variance of the PCA
-    /// curvature `c` over the cluster stays below this (default 1e-3: `c` lies in
-    /// [0, 1/3], so clusters tolerate a spread of `c` of about 0.03, the
-    /// per-point scatter of `c` on a plane with depth noise near 0.3 of the
-    /// spacing; provisional until the benchmark decides).
+    /// curvature `c` over the cluster stays below this (default 1e-2, chosen on
+    /// the labeled benchmark, docs/BENCHMARK.md: `c` lies in [0, 1/3], and on
+    /// noisy range data 1e-3 and below split the context into many small
+    /// clusters; 1e-2, 3e-2 and 1e-1 give the same results there).
     pub beta: f64,
     /// Growth radius of the region growing, as a multiple of the median distance
     /// from a context point to its nearest surface neighbour (default 2: reaches
@@ -87,10 +88,10 @@ impl Default for Params {
             history: 2,
             bin_width: 0.1,
             estimator: Estimator::Binned,
-            standardize: Standardize::MeanStd,
+            standardize: Standardize::Rank,
             context_radius_factor: 8.0,
             pca_neighbours: 16,
-            beta: 1e-3,
+            beta: 1e-2,
             growth_radius_factor: 2.0,
             flatness_tolerance: 0.05,
             min_cluster_size: 6,

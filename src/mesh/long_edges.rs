@@ -25,8 +25,10 @@ pub struct Params {
     pub k: Option<usize>,
     /// An edge longer than `alpha * min(h(a), h(b))` in 2D spans a gap (default 3).
     pub alpha: f64,
-    /// Relative range difference that marks a depth discontinuity (default 0.03;
-    /// `None` turns the rule off). Not used for `xy`.
+    /// Relative range difference that marks a depth discontinuity (default 0.05,
+    /// chosen on the labeled benchmark, docs/BENCHMARK.md: 0.03 tore noisy far
+    /// surfaces into 213 spurious holes on 120 training depth maps, 0.05 leaves 5
+    /// at the same recall; `None` turns the rule off). Not used for `xy`.
     pub depth_jump: Option<f64>,
     /// Absolute height step for the `xy` projection (default: off).
     pub max_step: Option<f64>,
@@ -39,7 +41,7 @@ impl Default for Params {
         Params {
             k: None,
             alpha: 3.0,
-            depth_jump: Some(0.03),
+            depth_jump: Some(0.05),
             max_step: None,
             max_edge: None,
         }
