@@ -41,16 +41,16 @@ struct SynthArgs {
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
-    /// First seed; scene i has seed SEED + i [default: 0].
+    /// First seed; scene i has seed SEED + i.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Number of scenes [default: 10].
+    /// Number of scenes.
     #[arg(long, default_value_t = 10)]
     count: u64,
-    /// Image width, pixels [default: 256].
+    /// Image width, pixels.
     #[arg(long, default_value_t = 256)]
     width: u32,
-    /// Image height, pixels [default: 192].
+    /// Image height, pixels.
     #[arg(long, default_value_t = 192)]
     height: u32,
 }

@@ -67,7 +67,9 @@ impl std::str::FromStr for Standardize {
     }
 }
 
-/// Settings of one entropy estimate.
+/// Settings of one entropy estimate. `Default` is the paper's (binned, mean/std,
+/// m = 2, r = 0.1); the pipeline's shipped settings come from
+/// [`crate::characterize::Params`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EntropyConfig {
     /// The estimator.

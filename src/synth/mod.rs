@@ -135,6 +135,12 @@ pub fn encode_points_ply(points: &[[f32; 3]], comment: &str) -> Vec<u8> {
 pub fn scene_files(scene: &scene::Scene, name: &str) -> Result<SceneFiles, SynthError> {
     let render = sensor::render(scene);
     let truth = labels::label(scene, &render, name);
+    if truth.labels.regions.len() > u16::MAX as usize {
+        return Err(SynthError::Params(format!(
+            "{name}: {} regions do not fit the 16-bit label image",
+            truth.labels.regions.len()
+        )));
+    }
     let exr = encode_exr(render.width, render.height, &render.depth).map_err(|message| {
         SynthError::Exr {
             name: name.to_string(),
