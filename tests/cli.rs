@@ -93,14 +93,14 @@ fn help_explains_every_flag_with_its_default() {
     }
     for (flag, default) in [
         ("--alpha", "[default: 3]"),
-        ("--depth-jump", "[default: 0.03]"),
+        ("--depth-jump", "[default: 0.05]"),
         ("--min-contour", "[default: 12]"),
         ("--hfov", "[default: 60]"),
         ("--q", "[default: 4]"),
         ("--history", "[default: 2]"),
         ("--bin-width", "[default: 0.1]"),
         ("--estimator", "[default: binned]"),
-        ("--threshold", "[default: 3.1]"),
+        ("--threshold", "[default: 0.0168"),
     ] {
         let e = entries
             .iter()

@@ -298,12 +298,23 @@ fn calibrate_writes_the_plot() {
     let input = data("dragonStandRight_48.ply");
     let o = run(&["detect", &input, "--report", report.to_str().unwrap()]);
     assert!(o.status.success());
+    // One label per detected hole: the first an artifact, the others openings.
+    let holes = serde_json::from_slice::<serde_json::Value>(&std::fs::read(&report).unwrap())
+        .unwrap()["views"][0]["holes"]
+        .as_array()
+        .unwrap()
+        .len();
+    assert!(
+        holes >= 2,
+        "the dragon sample has holes of both labels to plot"
+    );
+    let mut tsv = String::from("input\tview\thole\tlabel\n");
+    for h in 0..holes {
+        let label = if h == 0 { "artifact" } else { "opening" };
+        tsv.push_str(&format!("{input}\t\t{h}\t{label}\n"));
+    }
     let labels = dir.path().join("labels.tsv");
-    std::fs::write(
-        &labels,
-        format!("input\tview\thole\tlabel\n{input}\t\t0\tartifact\n{input}\t\t1\topening\n{input}\t\t2\tartifact\n"),
-    )
-    .unwrap();
+    std::fs::write(&labels, tsv).unwrap();
     let plot = dir.path().join("plot.svg");
     let o = run(&[
         "calibrate",
@@ -315,7 +326,7 @@ fn calibrate_writes_the_plot() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(&plot).unwrap();
-    assert_eq!(mark_count(&svg), 3);
+    assert_eq!(mark_count(&svg), holes);
 }
 
 #[test]

@@ -67,7 +67,9 @@ impl std::str::FromStr for Standardize {
     }
 }
 
-/// Settings of one entropy estimate.
+/// Settings of one entropy estimate. `Default` is the paper's (binned, mean/std,
+/// m = 2, r = 0.1); the pipeline's shipped settings come from
+/// [`crate::characterize::Params`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EntropyConfig {
     /// The estimator.
@@ -138,7 +140,8 @@ fn mean_std(x: &[f64]) -> Option<Vec<f64>> {
     Some(x.iter().map(|v| (v - mean) / sd).collect())
 }
 
-fn ranks(x: &[f64]) -> Vec<f64> {
+/// Average ranks from 0 (ties share the mean of their ranks).
+pub(crate) fn ranks(x: &[f64]) -> Vec<f64> {
     let mut idx: Vec<usize> = (0..x.len()).collect();
     idx.sort_by(|&a, &b| x[a].total_cmp(&x[b]).then(a.cmp(&b)));
     let mut out = vec![0.0; x.len()];
