@@ -368,11 +368,13 @@ pub struct Joined {
     pub unmatched: Vec<HoleLabel>,
 }
 
-type HoleKey = (String, Option<String>, u64);
+/// A hole's key: (input, view name, hole id).
+pub type HoleKey = (String, Option<String>, u64);
 
-fn report_scores(
+/// Every hole object of `reports`, by key (the report shape in [`join_labels`]).
+pub fn report_holes(
     reports: &[serde_json::Value],
-) -> Result<BTreeMap<HoleKey, Option<f64>>, CalibrateError> {
+) -> Result<BTreeMap<HoleKey, &serde_json::Value>, CalibrateError> {
     let mut map = BTreeMap::new();
     for (index, r) in reports.iter().enumerate() {
         let bad = |message: &str| CalibrateError::Report {
@@ -402,8 +404,7 @@ fn report_scores(
                     .get("id")
                     .and_then(|i| i.as_u64())
                     .ok_or_else(|| bad("hole without a non-negative integer 'id'"))?;
-                let score = h.get("score").and_then(|s| s.as_f64());
-                map.insert((input.to_string(), name.clone(), id), score);
+                map.insert((input.to_string(), name.clone(), id), h);
             }
         }
     }
@@ -427,14 +428,15 @@ pub fn join_labels(
     labels: &[HoleLabel],
     reports: &[serde_json::Value],
 ) -> Result<Joined, CalibrateError> {
-    let scores = report_scores(reports)?;
+    let holes = report_holes(reports)?;
     let mut out = Joined::default();
     for l in labels {
-        match scores.get(&(l.input.clone(), l.view.clone(), l.hole)) {
+        let hole = holes.get(&(l.input.clone(), l.view.clone(), l.hole));
+        match hole.map(|h| h.get("score").and_then(|s| s.as_f64())) {
             None => out.unmatched.push(l.clone()),
             Some(None) => out.unscored.push(l.clone()),
             Some(Some(score)) => out.samples.push(LabeledScore {
-                score: *score,
+                score,
                 artifact: l.artifact,
             }),
         }

@@ -1,14 +1,45 @@
 //! Irregularity and class of a characterized hole (paper eq. 13 and section 5).
 //!
 //! `I = |SI| (S_tau + S_T)`; where the context shape index is undefined (planar
-//! context, or no cluster large enough) `I = S_T`. In the paper profile the score is
-//! `I`, and a hole is an `artifact` when the score exceeds the threshold, an
-//! `opening` otherwise. A hole whose features carry a reason (too short for the
-//! windows, empty context) is `unclassified` with that reason.
+//! context, or no cluster large enough) `I = S_T`. Two profiles:
+//!
+//! * `model` (default): the score is the artifact probability of a logistic
+//!   model over the paper's features and the physical cues ([`crate::model`]),
+//!   `artifact` when it exceeds the model's threshold; the decision lists its
+//!   top contributing features;
+//! * `paper`: the score is `I`, `artifact` when it exceeds [`Params::threshold`].
+//!
+//! A hole whose features carry a reason (too short for the windows, empty
+//! context) is `unclassified` with that reason, in both profiles.
+
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
 use crate::characterize::Features;
+use crate::model::{self, Contribution, Model, ModelError};
+
+/// Which classifier decides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Profile {
+    /// The logistic model over paper features and physical cues (default).
+    #[default]
+    Model,
+    /// The paper's irregularity against [`Params::threshold`].
+    Paper,
+}
+
+impl std::str::FromStr for Profile {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "model" => Ok(Profile::Model),
+            "paper" => Ok(Profile::Paper),
+            other => Err(format!("profile '{other}' is neither 'model' nor 'paper'")),
+        }
+    }
+}
 
 /// Parameters of the classification stage. `Default` gives the shipped values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -18,11 +49,43 @@ pub struct Params {
     /// threshold; provisional until calibrated on labeled data with
     /// `lacuna calibrate`, see `docs/ALGORITHM.md`).
     pub threshold: f64,
+    /// Which classifier decides (default `model`).
+    pub profile: Profile,
+    /// Model file of the `model` profile (default none: the built-in model,
+    /// `src/model/default.json`).
+    pub model: Option<String>,
+    /// The model read from `model` ([`Params::load_model`]); not serialized.
+    #[serde(skip)]
+    pub loaded: Option<Arc<Model>>,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { threshold: 3.1 }
+        Params {
+            threshold: 3.1,
+            profile: Profile::Model,
+            model: None,
+            loaded: None,
+        }
+    }
+}
+
+impl Params {
+    /// Reads the model file named by `model`, if any and not read yet.
+    pub fn load_model(&mut self) -> Result<(), ModelError> {
+        if let (Some(path), None) = (&self.model, &self.loaded) {
+            self.loaded = Some(Arc::new(Model::from_file(std::path::Path::new(path))?));
+        }
+        Ok(())
+    }
+
+    /// The model of the `model` profile: the loaded file, else the built-in one.
+    pub fn active_model(&self) -> Result<&Model, ModelError> {
+        match (&self.loaded, &self.model) {
+            (Some(m), _) => Ok(m),
+            (None, None) => Model::builtin(),
+            (None, Some(p)) => Err(ModelError::Invalid(format!("model file {p} not loaded"))),
+        }
     }
 }
 
@@ -49,6 +112,9 @@ pub struct Classification {
     pub irregularity: Option<f64>,
     /// Why the hole is unclassified.
     pub reason: Option<String>,
+    /// Top contributing features of the model's decision (empty in the paper
+    /// profile), largest magnitude first.
+    pub explanation: Vec<Contribution>,
 }
 
 /// The irregularity `I = |SI| (S_tau + S_T)`, or `S_T` when `SI` is undefined;
@@ -76,12 +142,15 @@ pub fn irregularity(features: &Features) -> Option<f64> {
 ///
 /// ```
 /// use lacuna::characterize::Features;
-/// use lacuna::classify::{classify, Class, Params};
+/// use lacuna::classify::{classify, Class, Params, Profile};
 /// let f = Features { torsion_entropy: Some(3.0), tangent_entropy: Some(2.0),
 ///                    shape_index: Some(1.0), ..Features::default() };
-/// let c = classify(&f, &Params::default());
+/// let paper = Params { profile: Profile::Paper, ..Params::default() };
+/// let c = classify(&f, &paper);
 /// assert_eq!(c.class, Class::Artifact);
 /// assert_eq!(c.score, Some(5.0));
+/// let p = classify(&f, &Params::default()).score.unwrap(); // the model's probability
+/// assert!((0.0..=1.0).contains(&p));
 /// let short = Features { reason: Some("too short".into()), ..Features::default() };
 /// assert_eq!(classify(&short, &Params::default()).class, Class::Unclassified);
 /// ```
@@ -91,6 +160,7 @@ pub fn classify(features: &Features, params: &Params) -> Classification {
         score: None,
         irregularity: None,
         reason: Some(reason),
+        explanation: Vec::new(),
     };
     if let Some(reason) = &features.reason {
         return unclassified(reason.clone());
@@ -98,15 +168,27 @@ pub fn classify(features: &Features, params: &Params) -> Classification {
     let Some(i) = irregularity(features) else {
         return unclassified("entropies missing or not finite".into());
     };
-    let class = if i > params.threshold {
+    let (score, threshold, explanation) = match params.profile {
+        Profile::Paper => (i, params.threshold, Vec::new()),
+        Profile::Model => {
+            let m = match params.active_model() {
+                Ok(m) => m,
+                Err(e) => return unclassified(e.to_string()),
+            };
+            let p = m.predict(&model::feature_vector(features));
+            (p.probability, m.threshold, p.explanation)
+        }
+    };
+    let class = if score > threshold {
         Class::Artifact
     } else {
         Class::Opening
     };
     Classification {
         class,
-        score: Some(i),
+        score: Some(score),
         irregularity: Some(i),
         reason: None,
+        explanation,
     }
 }

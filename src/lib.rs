@@ -20,6 +20,7 @@ pub mod detect;
 pub mod holes;
 pub mod io;
 pub mod mesh;
+pub mod model;
 pub mod outcome;
 pub mod pipeline;
 pub mod render;

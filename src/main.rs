@@ -30,6 +30,33 @@ enum Command {
     Detect(Box<DetectArgs>),
     /// Choose the class threshold from JSON reports and a labels file.
     Calibrate(CalibrateArgs),
+    /// Train the hole classifier on labeled reports (folders of `*.json`
+    /// reports and `*.tsv` labels) and write the model.
+    Train(TrainArgs),
+}
+
+#[derive(Args)]
+struct TrainArgs {
+    /// Training folders: `detect --report` JSON files and labels TSV files.
+    #[arg(long, required = true, num_args = 1.., value_name = "DIR")]
+    data: Vec<PathBuf>,
+
+    /// Held-out folders: each is scored with the trained model and reported
+    /// separately [default: none].
+    #[arg(long, num_args = 1.., value_name = "DIR")]
+    test: Vec<PathBuf>,
+
+    /// Model file to write (`-` for standard output) [default: no file].
+    #[arg(short, long, value_name = "FILE|-")]
+    output: Option<String>,
+
+    /// L2 penalty on the standardized coefficients [default: 1].
+    #[arg(long, value_name = "LAMBDA")]
+    l2: Option<f64>,
+
+    /// Provenance note recorded in the model [default: empty].
+    #[arg(long)]
+    note: Option<String>,
 }
 
 #[derive(Args)]
@@ -133,6 +160,10 @@ struct DetectArgs {
     /// are byte-identical across runs.
     #[arg(long)]
     no_timings: bool,
+
+    /// Print each hole's class, score and top contributing features on stderr.
+    #[arg(long)]
+    explain: bool,
 
     // ---- reading ----
     /// EXR depth channel [default: the first of Z, depth, Y, R that exists].
@@ -281,9 +312,19 @@ struct DetectArgs {
           help = dflt("contours with fewer points are unclassified (at least 2q+1 and m+2)", defaults().characterize.min_contour_points))]
     min_points: Option<usize>,
 
-    #[arg(long, help_heading = "Characterization",
-          help = dflt("artifact when the score exceeds this (the paper's 3.1, until calibrated)", defaults().classify.threshold))]
+    #[arg(long, help_heading = "Classification",
+          help = dflt("paper profile: artifact when the irregularity exceeds this (the paper's 3.1, until calibrated)", defaults().classify.threshold))]
     threshold: Option<f64>,
+
+    /// `model`: the logistic classifier over paper features and physical cues;
+    /// `paper`: the irregularity against --threshold [default: model].
+    #[arg(long, value_name = "model|paper", help_heading = "Classification")]
+    profile: Option<String>,
+
+    /// Model file for the model profile, as written by `lacuna train`
+    /// [default: the built-in model].
+    #[arg(long, value_name = "FILE", help_heading = "Classification")]
+    model: Option<PathBuf>,
 }
 
 fn set<T>(slot: &mut T, value: Option<T>) {
@@ -415,6 +456,12 @@ fn build_config(a: &DetectArgs) -> Result<Config> {
     set(&mut ch.min_cluster_size, a.min_cluster);
     set(&mut ch.min_contour_points, a.min_points);
     set(&mut c.classify.threshold, a.threshold);
+    set(&mut c.classify.profile, parse_opt("profile", &a.profile)?);
+    if let Some(m) = &a.model {
+        c.classify.model = Some(m.display().to_string());
+        c.classify.loaded = None;
+    }
+    c.classify.load_model()?;
     c.validate()?;
     Ok(c)
 }
@@ -462,6 +509,7 @@ fn build_job(a: &DetectArgs) -> Result<Job> {
         ascii: a.ascii,
         scalar_prefix: a.scalar_prefix,
         timings: !a.no_timings,
+        explain: a.explain,
     })
 }
 
@@ -578,11 +626,39 @@ fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn train(a: &TrainArgs) -> Result<ExitCode> {
+    use lacuna::model::train::{self, TrainParams};
+    let set = train::load_dirs(&a.data)?;
+    let params = TrainParams {
+        l2: a.l2.unwrap_or(1.0),
+        note: a.note.clone().unwrap_or_default(),
+        ..TrainParams::default()
+    };
+    let data = a.data.iter().map(|d| d.display().to_string()).collect();
+    let mut model = train::train(&set.samples, &params, data)?;
+    model.training.unmatched = set.unmatched.len();
+    model.training.unscored = set.unscored.len();
+    let mut tests = Vec::new();
+    for d in &a.test {
+        tests.push((d.display().to_string(), train::load_dir(d)?.samples));
+    }
+    print!("{}", train::report(&model, &set.samples, &tests));
+    if let Some(out) = &a.output {
+        let target = Target::parse(out);
+        lacuna::io::atomic::write_atomic(&target, model.to_json().as_bytes())?;
+        if out != "-" {
+            eprintln!("wrote {out}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Detect(a) => detect(a),
         Command::Calibrate(a) => calibrate(a),
+        Command::Train(a) => train(a),
     };
     match result {
         Ok(code) => code,

@@ -65,6 +65,8 @@ pub struct Job {
     pub scalar_prefix: bool,
     /// Put timings in the report (off: byte-identical reports across runs).
     pub timings: bool,
+    /// Log each hole's top contributing features after its view's summary line.
+    pub explain: bool,
 }
 
 /// Why a run could not start or finish; per-input failures are counted in
@@ -144,7 +146,7 @@ enum ToCollect {
         file: usize,
         view: usize,
         hole: usize,
-        result: CharacterizedHole,
+        result: Box<CharacterizedHole>,
     },
     Failed {
         file: usize,
@@ -474,6 +476,18 @@ fn finish_file(
         Ok(views) => {
             for o in &views {
                 (sink.log)(Event::Line(&summary_line(&input, o)));
+                if job.explain {
+                    for h in &o.holes {
+                        let c = &h.classification;
+                        let line = crate::model::explanation_line(
+                            h.hole.id,
+                            c.class,
+                            c.score,
+                            &c.explanation,
+                        );
+                        (sink.log)(Event::Line(&line));
+                    }
+                }
                 sink.summary.views += 1;
                 sink.summary.holes += o.holes.len();
                 for h in &o.holes {
@@ -599,7 +613,7 @@ fn detector(
 
 fn characterizer(config: Arc<Config>, rx: Receiver<ContourJob>, out: Sender<ToCollect>) {
     for job in rx {
-        let result = characterize_stage(&job.shared, job.hole, &config);
+        let result = Box::new(characterize_stage(&job.shared, job.hole, &config));
         let (file, view, hole) = (job.file, job.view, job.hole);
         drop(job);
         if out
@@ -708,7 +722,7 @@ pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunE
                     if v.results.len() <= hole {
                         v.results.resize_with(hole + 1, || None);
                     }
-                    v.results[hole] = Some(result);
+                    v.results[hole] = Some(*result);
                     if v.detected.is_some() {
                         v.pending -= 1;
                     }

@@ -5,12 +5,14 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::characterize::cues::{self, Domain, HoleGeometry};
 use crate::characterize::{self, Features, Surface};
 use crate::classify::{self, Classification};
 use crate::config::Config;
 use crate::detect::{ViewDetection, detect_view};
 use crate::holes::{Detection, Hole};
 use crate::mesh::TriangulateError;
+use crate::mesh::projection::range_of;
 use crate::outcome::{HoleOutcome, ViewOutcome, ViewTimings};
 use crate::view::{P3, Projection, RangeView};
 
@@ -24,6 +26,11 @@ pub struct DetectedView {
     pub detection: Detection,
     /// The kept surface, indexed; `None` when the view has no hole.
     pub surface: Option<Surface>,
+    /// 2D domain position of every point of the view (`TriMesh::positions`).
+    pub positions: Vec<[f64; 2]>,
+    /// The kept surface in the 2D domain, with ranges, for the depth-relation
+    /// cue; `None` when the view has no hole.
+    pub domain: Option<Domain>,
     /// Triangulation domain.
     pub projection: Projection,
     /// Triangles of the triangulation.
@@ -53,21 +60,22 @@ pub fn detect_stage(
         timings,
     } = detect_view(&view, &config.detect)?;
     let t0 = Instant::now();
-    let surface = (!detection.holes.is_empty()).then(|| {
-        let mut used = vec![false; view.points.len()];
+    let mut used = vec![false; view.points.len()];
+    if !detection.holes.is_empty() {
         for f in &detection.faces {
             for &v in f {
                 used[v as usize] = true;
             }
         }
-        let points: Vec<P3> = view
-            .points
-            .iter()
-            .zip(&used)
-            .filter(|(_, u)| **u)
-            .map(|(p, _)| *p)
-            .collect();
-        Surface::new(points)
+    }
+    let kept = || (0..view.points.len()).filter(|&i| used[i]);
+    let surface = (!detection.holes.is_empty())
+        .then(|| Surface::new(kept().map(|i| view.points[i]).collect()));
+    let domain = (!detection.holes.is_empty()).then(|| {
+        Domain::new(kept().filter_map(|i| {
+            let p = *mesh.positions.get(i)?;
+            Some((p, range_of(view.points[i], view.viewpoint, mesh.projection)))
+        }))
     });
     let index_seconds = t0.elapsed().as_secs_f64();
     Ok(DetectedView {
@@ -83,9 +91,11 @@ pub fn detect_stage(
             detect: timings.detect + index_seconds,
             characterize: 0.0,
         },
+        positions: mesh.positions,
         view,
         detection,
         surface,
+        domain,
     })
 }
 
@@ -117,14 +127,48 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
             &empty
         }
     };
-    let features =
+    let mut features =
         characterize::characterize(&contour, surface, d.view.viewpoint, &config.characterize);
+    features.cues = Box::new(hole_cues(d, hole, &contour, config));
     let classification = classify::classify(&features, &config.classify);
     CharacterizedHole {
         features,
         classification,
         seconds: t0.elapsed().as_secs_f64(),
     }
+}
+
+/// The physical cues of `hole` (its 3D contour given), from the view's 2D domain.
+fn hole_cues(d: &DetectedView, hole: &Hole, contour: &[P3], config: &Config) -> cues::Cues {
+    let vp = d.view.viewpoint;
+    let range = |&i: &u32| range_of(d.view.points[i as usize], vp, d.projection);
+    let at = |&i: &u32| {
+        d.positions
+            .get(i as usize)
+            .copied()
+            .unwrap_or([f64::NAN; 2])
+    };
+    let contour_2d: Vec<[f64; 2]> = hole.contour.iter().map(at).collect();
+    let ranges: Vec<f64> = hole.contour.iter().map(range).collect();
+    let island_ranges: Vec<f64> = hole.islands.iter().flatten().map(range).collect();
+    let geometry = HoleGeometry {
+        contour,
+        contour_2d: &contour_2d,
+        ranges: &ranges,
+        island_ranges: &island_ranges,
+        perimeter: hole.perimeter,
+        area: hole.area,
+        viewpoint: vp,
+    };
+    let empty;
+    let domain = match &d.domain {
+        Some(x) => x,
+        None => {
+            empty = Domain::new(Vec::new());
+            &empty
+        }
+    };
+    cues::compute(&geometry, domain, &config.characterize)
 }
 
 /// Stage 4: puts a detected view and its characterized holes together.
@@ -135,6 +179,8 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         view: s.view.clone(),
         detection: s.detection.clone(),
         surface: None,
+        positions: s.positions.clone(),
+        domain: None,
         projection: s.projection,
         triangles: s.triangles,
         duplicates: s.duplicates,

@@ -428,13 +428,21 @@ fn empty_context_is_unclassified() {
     assert_eq!(c.class, Class::Unclassified);
 }
 
+/// The paper's profile: score = irregularity against the paper's threshold.
+fn paper() -> classify::Params {
+    classify::Params {
+        profile: classify::Profile::Paper,
+        ..classify::Params::default()
+    }
+}
+
 #[test]
 fn smooth_hole_in_plane_is_an_opening_and_rough_one_an_artifact() {
     let s = scene(|_, _| 1.0, 0.0, 0.1, 0.005, 0.16);
     let f = characterize(&s.contour, &s.surface, ABOVE, &Params::default());
     assert_eq!(f.shape_index, None);
     assert!(f.context_points > 0 && f.clusters > 0);
-    let c = classify::classify(&f, &classify::Params::default());
+    let c = classify::classify(&f, &paper());
     assert_eq!(c.class, Class::Opening, "{f:?} {c:?}");
     assert_eq!(c.score, f.tangent_entropy);
     // A jagged contour (random radial jumps) on the same plane.
@@ -448,7 +456,7 @@ fn smooth_hole_in_plane_is_an_opening_and_rough_one_an_artifact() {
         })
         .collect();
     let fj = characterize(&jag, &s.surface, ABOVE, &Params::default());
-    let cj = classify::classify(&fj, &classify::Params::default());
+    let cj = classify::classify(&fj, &paper());
     assert!(cj.score.unwrap() > c.score.unwrap(), "{fj:?}");
     // Known weakness of the paper's plug-in estimator (SPEC): with m = 2 and
     // r = 0.1 on 126 points nearly every history is unique, so S_T stays small
@@ -460,7 +468,7 @@ fn smooth_hole_in_plane_is_an_opening_and_rough_one_an_artifact() {
         ..Params::default()
     };
     let f0 = characterize(&jag, &s.surface, ABOVE, &m0);
-    let c0 = classify::classify(&f0, &classify::Params::default());
+    let c0 = classify::classify(&f0, &paper());
     assert_eq!(c0.class, Class::Artifact, "{f0:?}");
     let smooth0 = characterize(&s.contour, &s.surface, ABOVE, &m0);
     assert_eq!(smooth0.tangent_entropy, Some(0.0));

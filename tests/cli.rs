@@ -445,6 +445,8 @@ fn calibrate_chooses_a_threshold_that_detect_then_uses() {
         "--report",
         rep.to_str().unwrap(),
         "--no-timings",
+        "--profile",
+        "paper",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&rep).unwrap();

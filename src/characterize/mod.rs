@@ -10,11 +10,14 @@
 //! * [`context`]: context points, PCA curvature and normals, region growing (eq. 1-3,
 //!   Algorithm 1), size-weighted shape index (eq. 5).
 //! * [`shape_index`]: quadric fit, principal curvatures, Koenderink's index (eq. 4).
+//! * [`cues`]: physical cues beyond the paper (length-normalized entropies, depth
+//!   relation across the hole, size, 2D shape, 3D bending), for the classifier.
 //!
 //! `docs/ALGORITHM.md` walks through every step and lists where we read the paper
 //! differently from its letter.
 
 pub mod context;
+pub mod cues;
 pub mod curve;
 pub mod entropy;
 pub mod shape_index;
@@ -249,6 +252,9 @@ pub struct Features {
     pub shaped_clusters: usize,
     /// Median absolute torsion along the contour (1/scene units), for diagnosis.
     pub median_abs_torsion: Option<f64>,
+    /// The physical cues ([`cues::compute`]; filled by the characterization stage,
+    /// which knows the view's 2D domain).
+    pub cues: Box<cues::Cues>,
 }
 
 /// Characterizes one closed contour (`contour[i]` to `contour[i+1]`, cyclic).

@@ -49,6 +49,11 @@ pub struct HoleReport {
     pub removed_triangles: usize,
     /// The contour in the input's frame.
     pub contour: Vec<P3>,
+    /// Every feature of the hole by name (null: not measurable), see
+    /// `docs/ALGORITHM.md` "Physical cues".
+    pub features: crate::model::FeatureValues,
+    /// The model's top contributing features (empty in the paper profile).
+    pub explanation: Vec<crate::model::Contribution>,
     /// The contour's pixels `[u, v]`, for organized inputs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contour_pixels: Option<Vec<[u32; 2]>>,
@@ -143,6 +148,8 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
                 .iter()
                 .map(|&i| v.points[i as usize])
                 .collect(),
+            features: crate::model::feature_vector(&h.features),
+            explanation: h.classification.explanation.clone(),
             contour_pixels: pixels_of(&h.hole.contour),
         })
         .collect();
