@@ -27,6 +27,11 @@ pub const FORMAT: &str = "lacuna-logistic-1";
 /// The shipped model, compiled in.
 pub const DEFAULT_JSON: &str = include_str!("default.json");
 
+/// Standardized values are clipped to `[-Z_CLIP, Z_CLIP]`: a hole far outside
+/// the training data moves the decision by at most `Z_CLIP` times a coefficient
+/// per feature instead of extrapolating without bound.
+pub const Z_CLIP: f64 = 4.0;
+
 /// Contributions listed per hole in the report's `explanation`.
 pub const TOP_CONTRIBUTIONS: usize = 5;
 
@@ -322,13 +327,18 @@ impl Model {
         Ok(())
     }
 
-    /// Standardized value of input `f` given the raw value (`None`: missing).
+    /// Standardized value of input `f` given the raw value (`None`: missing),
+    /// clipped to `[-Z_CLIP, Z_CLIP]`.
     pub fn standardize(f: &ModelFeature, value: Option<f64>) -> f64 {
         let x = value
             .filter(|v| v.is_finite())
             .map_or(f.fill, |v| f.transform.apply(v));
         let z = (x - f.mean) / f.scale;
-        if z.is_finite() { z } else { 0.0 }
+        if z.is_finite() {
+            z.clamp(-Z_CLIP, Z_CLIP)
+        } else {
+            0.0
+        }
     }
 
     /// Artifact probability of a hole and its top contributions.

@@ -1,0 +1,212 @@
+//! The classifier (issue #5): physical cues on constructed scenes, the model file,
+//! the shipped model on the data samples, and a training run of the real binary.
+
+use std::process::{Command, Output, Stdio};
+
+use lacuna::config::Config;
+use lacuna::model::scenes::{Kind, Sensor, write_set};
+use lacuna::model::{FEATURE_NAMES, Model};
+use lacuna::stages::process_view;
+use lacuna::synth::fixtures::TwoPlanes;
+use lacuna::view::{InputKind, Intrinsics, RangeView, ViewBuilder};
+use serde_json::Value;
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lacuna"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap()
+}
+
+fn data(name: &str) -> String {
+    format!("{}/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A plate at depth 2 seen frontally with a round hole of `radius` pixels, and a
+/// wall at depth 4 behind it seen through the hole (an opening).
+fn plate_with_hole_and_wall(radius: f64) -> RangeView {
+    let (w, h) = (80u32, 60u32);
+    let k = Intrinsics::from_hfov(w, h, 60.0);
+    let mut b = ViewBuilder::new_grid(InputKind::Exr, [0.0; 3], w, h);
+    b.intrinsics(k);
+    for v in 0..h {
+        for u in 0..w {
+            let (uf, vf) = (f64::from(u), f64::from(v));
+            let inside = (uf - 40.0).hypot(vf - 30.0) < radius;
+            let z = if inside { 4.0 } else { 2.0 };
+            b.push_pixel(k.unproject_planar(uf, vf, z), u, v);
+        }
+    }
+    b.finish().unwrap()
+}
+
+#[test]
+fn depth_relation_takes_opposite_signs_for_an_opening_and_an_occlusion() {
+    let config = Config::default();
+    let opening = process_view(plate_with_hole_and_wall(12.0), &config).unwrap();
+    assert_eq!(opening.holes.len(), 1);
+    let c = &opening.holes[0].features.cues;
+    assert!(c.median_range_diff.unwrap() > 0.5, "{c:?}");
+    assert!(c.farther_share.unwrap() > 0.9, "{c:?}");
+    assert!(c.island_range_diff.unwrap() > 0.5, "{c:?}");
+    assert!(c.compactness.unwrap() > 0.85, "{c:?}");
+
+    // A box in front of a wall: the rim is on the wall, the box across is nearer.
+    let shadow = process_view(TwoPlanes::default().view(true), &config).unwrap();
+    assert_eq!(shadow.holes.len(), 1);
+    let c = &shadow.holes[0].features.cues;
+    assert!(c.median_range_diff.unwrap() < -0.3, "{c:?}");
+    assert!(c.nearer_share.unwrap() > 0.9, "{c:?}");
+    assert!(c.island_range_diff.unwrap() < -0.3, "{c:?}");
+}
+
+#[test]
+fn generated_scenes_separate_by_depth_relation() {
+    let s = Sensor::default();
+    let mut signs = Vec::new();
+    for (kind, seed) in [(Kind::Shadow, 3), (Kind::Opening, 2)] {
+        let scene = lacuna::model::scenes::scene(kind, seed, &s).unwrap();
+        let out = process_view(scene.view, &Config::default()).unwrap();
+        assert!(!out.holes.is_empty(), "{kind:?}");
+        signs.push(
+            out.holes[0]
+                .features
+                .cues
+                .median_range_diff
+                .unwrap()
+                .signum(),
+        );
+    }
+    assert_eq!(signs, [-1.0, 1.0]);
+}
+
+#[test]
+fn model_file_round_trips() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = Model::builtin().unwrap();
+    let p = dir.path().join("m.json");
+    std::fs::write(&p, m.to_json()).unwrap();
+    assert_eq!(&Model::from_file(&p).unwrap(), m);
+    std::fs::write(&p, "{\"format\": \"lacuna-logistic-1\"}").unwrap();
+    assert!(Model::from_file(&p).is_err());
+}
+
+fn check_holes(report: &Value, paper: bool) -> usize {
+    let mut n = 0;
+    for view in report["views"].as_array().unwrap() {
+        for h in view["holes"].as_array().unwrap() {
+            let features = h["features"].as_object().unwrap();
+            assert_eq!(features.len(), FEATURE_NAMES.len());
+            if h["contour_points"].as_u64().unwrap() < 12 || !h["reason"].is_null() {
+                continue;
+            }
+            n += 1;
+            assert!(matches!(h["class"].as_str(), Some("artifact" | "opening")));
+            let score = h["score"].as_f64().unwrap();
+            let explanation = h["explanation"].as_array().unwrap();
+            if paper {
+                assert_eq!(h["score"], h["irregularity"]);
+                assert!(explanation.is_empty());
+            } else {
+                assert!((0.0..=1.0).contains(&score), "{score}");
+                assert!(!explanation.is_empty() && explanation.len() <= 5);
+                let c: Vec<f64> = explanation
+                    .iter()
+                    .map(|e| e["contribution"].as_f64().unwrap().abs())
+                    .collect();
+                assert!(c.windows(2).all(|w| w[0] >= w[1]), "{c:?}");
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn default_model_classifies_the_data_samples() {
+    let mut holes = 0;
+    for f in ["dragonStandRight_48.ply", "autzen_trim.laz"] {
+        let o = run(&["detect", &data(f), "--report", "-", "--explain"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["params"]["classify"]["profile"], "model");
+        holes += check_holes(&v, false);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("  hole 0: "), "{err}");
+    }
+    assert!(holes >= 3, "{holes}");
+    let o = run(&[
+        "detect",
+        &data("dragonStandRight_48.ply"),
+        "--report",
+        "-",
+        "--profile",
+        "paper",
+    ]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["params"]["classify"]["profile"], "paper");
+    assert!(check_holes(&v, true) > 0);
+}
+
+#[test]
+fn train_writes_a_model_that_detect_uses() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set");
+    let kinds = [Kind::Shadow, Kind::Dropout, Kind::Opening];
+    let s = write_set(&set, &kinds, 7, 12, &Sensor::default(), &Config::default()).unwrap();
+    assert!(s.artifacts > 0 && s.openings > 0);
+    let model = dir.path().join("model.json");
+    let set_s = set.to_str().unwrap();
+    let o = run(&[
+        "train",
+        "--data",
+        set_s,
+        "--test",
+        set_s,
+        "-o",
+        model.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("training: ") && out.contains("nearer_share"),
+        "{out}"
+    );
+    let m = Model::from_file(&model).unwrap();
+    assert_eq!(m.training.holes, s.artifacts + s.openings);
+    assert_eq!(m.training.data, [set_s]);
+    // Training is deterministic.
+    let again = dir.path().join("again.json");
+    assert!(
+        run(&["train", "--data", set_s, "-o", again.to_str().unwrap()])
+            .status
+            .success()
+    );
+    assert_eq!(
+        std::fs::read(&model).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+
+    let o = run(&[
+        "detect",
+        &data("dragonStandRight_48.ply"),
+        "--model",
+        model.to_str().unwrap(),
+        "--report",
+        "-",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["params"]["classify"]["model"], model.to_str().unwrap());
+    assert!(check_holes(&v, false) > 0);
+
+    let o = run(&[
+        "detect",
+        &data("dragonStandRight_48.ply"),
+        "--model",
+        "/nonexistent.json",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let bad = run(&["train", "--data", dir.path().to_str().unwrap()]);
+    assert!(!bad.status.success());
+}
