@@ -144,6 +144,7 @@ fn child(mode: &str, file: &Path, jobs: usize) {
         jobs,
         ascii: false,
         scalar_prefix: false,
+        explain: false,
         timings: true,
     };
     run(&job, &mut |_| {}).expect("run");

@@ -21,6 +21,7 @@ pub mod eval;
 pub mod holes;
 pub mod io;
 pub mod mesh;
+pub mod model;
 pub mod outcome;
 pub mod pipeline;
 pub mod render;
