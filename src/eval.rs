@@ -1014,3 +1014,38 @@ pub fn render_table(r: &EvalResult) -> String {
     }
     s
 }
+
+/// The matched, labelled and scored holes as points of the irregularity plot
+/// ([`crate::render::plot::irregularity_svg`]), each under its true class, with
+/// `input hole N (cause)` on hover; and the threshold of the first format's score
+/// rule (NaN when there is none).
+pub fn plot_points(result: &EvalResult) -> (Vec<crate::render::plot::PlotPoint>, f64) {
+    use crate::classify::Class;
+    let points = result
+        .holes
+        .iter()
+        .filter_map(|h| {
+            let class = match h.label.as_deref()? {
+                "artifact" => Class::Artifact,
+                "opening" => Class::Opening,
+                _ => return None,
+            };
+            Some(crate::render::plot::PlotPoint {
+                value: h.score?,
+                class,
+                label: Some(format!(
+                    "{} hole {} ({})",
+                    h.input,
+                    h.hole,
+                    h.cause.as_deref().unwrap_or("?")
+                )),
+            })
+        })
+        .collect();
+    let threshold = result
+        .formats
+        .iter()
+        .find_map(|f| f.score.as_ref().map(|s| s.threshold))
+        .unwrap_or(f64::NAN);
+    (points, threshold)
+}

@@ -76,6 +76,10 @@ struct EvalArgs {
     /// Write the matched holes as a labels TSV for `lacuna calibrate --labels`.
     #[arg(long, value_name = "FILE")]
     labels_out: Option<PathBuf>,
+    /// Write the score of every matched labelled hole by true class, with the
+    /// threshold, as an SVG plot (the paper's figure 8) [default: no plot].
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
     /// Labeled regions with fewer pixels are left out of the recall.
     #[arg(long, default_value_t = 10)]
     min_pixels: usize,
@@ -112,6 +116,15 @@ fn eval(a: &EvalArgs) -> Result<ExitCode> {
     if let Some(p) = &a.labels_out {
         let tsv = lacuna::eval::labels_tsv(&result);
         lacuna::io::atomic::write_atomic(&Target::Path(p.clone()), tsv.as_bytes())?;
+    }
+    if let Some(p) = &a.plot {
+        let (points, threshold) = lacuna::eval::plot_points(&result);
+        let svg = lacuna::render::plot::irregularity_svg(
+            &points,
+            threshold,
+            "lacuna eval: score by true class",
+        );
+        lacuna::io::atomic::write_atomic(&Target::Path(p.clone()), svg.as_bytes())?;
     }
     Ok(ExitCode::SUCCESS)
 }

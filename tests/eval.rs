@@ -252,12 +252,32 @@ fn synth_detect_eval_calibrate_end_to_end() {
         &s(&json),
         "--labels-out",
         &s(&tsv),
+        "--plot",
+        &s(&d.join("plot.svg")),
     ]);
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("== exr: 3 scenes"), "{table}");
     assert!(table.contains("== ply: 3 scenes"), "{table}");
     let r: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(r["formats"].as_array().unwrap().len(), 2);
+    // The plot holds one mark per matched, labelled and scored hole.
+    let scored = r["holes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|h| h["label"].is_string() && h["score"].is_number())
+        .count();
+    let svg = std::fs::read_to_string(d.join("plot.svg")).unwrap();
+    let doc = roxmltree::Document::parse(&svg).expect("the plot is well-formed XML");
+    let marks = doc
+        .descendants()
+        .filter(|n| {
+            n.attribute("class")
+                .is_some_and(|c| c.split(' ').any(|w| w == "mark"))
+        })
+        .count();
+    assert!(scored > 0);
+    assert_eq!(marks, scored, "one mark per labelled hole");
     // held-out style: thresholds from the first run
     run(&[
         "eval",
