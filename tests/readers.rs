@@ -908,3 +908,55 @@ fn las_bad_and_truncated_files() {
     let line = err_line(&z[..z.len() - 30]);
     assert!(line.contains("LAS"), "{line}");
 }
+
+/// Binary vertices of mixed scalar types, both endiannesses: the one-pass decoder
+/// reads `x y z` wherever they sit in the record, whatever their types.
+#[test]
+fn binary_vertices_of_mixed_scalar_types_decode_exactly() {
+    for big in [false, true] {
+        let format = if big {
+            "binary_big_endian"
+        } else {
+            "binary_little_endian"
+        };
+        let mut bytes = format!(
+            "ply\nformat {format} 1.0\nelement vertex 3\nproperty uchar a\nproperty short x\nproperty double y\nproperty float z\nproperty int b\nend_header\n"
+        )
+        .into_bytes();
+        let pts: [(i16, f64, f32); 3] = [(-3, 0.125, 2.5), (7, -1.0e-3, 3.25), (1000, 2.0, 4.0)];
+        for (i, (x, y, z)) in pts.iter().enumerate() {
+            bytes.push(i as u8);
+            if big {
+                bytes.extend_from_slice(&x.to_be_bytes());
+                bytes.extend_from_slice(&y.to_be_bytes());
+                bytes.extend_from_slice(&z.to_be_bytes());
+                bytes.extend_from_slice(&(i as i32 * 11).to_be_bytes());
+            } else {
+                bytes.extend_from_slice(&x.to_le_bytes());
+                bytes.extend_from_slice(&y.to_le_bytes());
+                bytes.extend_from_slice(&z.to_le_bytes());
+                bytes.extend_from_slice(&(i as i32 * 11).to_le_bytes());
+            }
+        }
+        let views = lacuna::io::read_views_from_bytes(
+            "mixed.ply",
+            bytes.clone(),
+            &lacuna::io::ReadParams::default(),
+        )
+        .unwrap();
+        let got = &views[0].points;
+        for (p, (x, y, z)) in got.iter().zip(pts) {
+            assert_eq!(*p, [f64::from(x), y, f64::from(z)], "{format}");
+        }
+        // One byte short: a clear error naming the element and the record.
+        bytes.pop();
+        let err = lacuna::io::read_views_from_bytes(
+            "mixed.ply",
+            bytes,
+            &lacuna::io::ReadParams::default(),
+        )
+        .unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("mixed.ply") && msg.contains("vertex"), "{msg}");
+    }
+}

@@ -284,6 +284,89 @@ impl Body<'_> {
     }
 }
 
+/// Where `x`, `y`, `z` sit in a binary record of scalars.
+#[derive(Debug, Clone)]
+struct Field {
+    offset: usize,
+    kind: ScalarType,
+}
+
+/// Decodes one binary scalar as `f64` (as the `Vertex` accessor converts them).
+fn decode(kind: ScalarType, b: &[u8], big: bool) -> f64 {
+    macro_rules! num {
+        ($t:ty, $n:expr) => {{
+            let mut a = [0u8; $n];
+            a.copy_from_slice(&b[..$n]);
+            let v = if big {
+                <$t>::from_be_bytes(a)
+            } else {
+                <$t>::from_le_bytes(a)
+            };
+            f64::from(v)
+        }};
+    }
+    match kind {
+        ScalarType::Char => num!(i8, 1),
+        ScalarType::UChar => num!(u8, 1),
+        ScalarType::Short => num!(i16, 2),
+        ScalarType::UShort => num!(u16, 2),
+        ScalarType::Int => num!(i32, 4),
+        ScalarType::UInt => num!(u32, 4),
+        ScalarType::Float => num!(f32, 4),
+        ScalarType::Double => num!(f64, 8),
+    }
+}
+
+impl Body<'_> {
+    /// Binary vertex records of scalars only have a fixed size: decode `x y z`
+    /// straight from the bytes, one pass, instead of one crate call per record
+    /// (45 times the hand-decoding floor, docs/INPUTS.md). Returns `false` (and
+    /// reads nothing) for ascii files or records with a list property, which go
+    /// through the crate.
+    fn binary_vertices(&mut self, def: &ElementDef, out: &mut Vec<P3>) -> Result<bool, Located> {
+        let big = match self.encoding {
+            Encoding::BinaryLittleEndian => false,
+            Encoding::BinaryBigEndian => true,
+            Encoding::Ascii => return Ok(false),
+        };
+        let mut size = 0usize;
+        let mut fields: [Option<Field>; 3] = [None, None, None];
+        for (name, prop) in &def.properties {
+            let PropertyType::Scalar(kind) = &prop.data_type else {
+                return Ok(false);
+            };
+            if let Some(slot) = ["x", "y", "z"].iter().position(|a| a == name) {
+                fields[slot] = Some(Field {
+                    offset: size,
+                    kind: kind.clone(),
+                });
+            }
+            size += scalar_size(kind) as usize;
+        }
+        let [Some(fx), Some(fy), Some(fz)] = fields else {
+            return Ok(false);
+        };
+        let rest = &self.bytes[self.pos..];
+        let complete = rest.len() / size.max(1);
+        if complete < def.count {
+            return Err(Located::new(
+                &def.name,
+                Some(complete as u64),
+                "unexpected end of file",
+            ));
+        }
+        for record in rest.chunks_exact(size).take(def.count) {
+            out.push([
+                decode(fx.kind.clone(), &record[fx.offset..], big),
+                decode(fy.kind.clone(), &record[fy.offset..], big),
+                decode(fz.kind.clone(), &record[fz.offset..], big),
+            ]);
+        }
+        self.pos += size * def.count;
+        Ok(true)
+    }
+}
+
 /// A record of an element we do not use.
 #[derive(Debug, Default)]
 struct Skip;
@@ -480,10 +563,12 @@ fn read_body(header: &Header, payload: &[u8]) -> Result<Data, Located> {
                 check_vertex_def(def)?;
                 seen_vertex = true;
                 data.vertices.reserve(def.count);
-                body.each(def, |_, v: Vertex| {
-                    data.vertices.push(v.p);
-                    Ok(())
-                })?;
+                if !body.binary_vertices(def, &mut data.vertices)? {
+                    body.each(def, |_, v: Vertex| {
+                        data.vertices.push(v.p);
+                        Ok(())
+                    })?;
+                }
             }
             "face" => {
                 check_index_def(def)?;
