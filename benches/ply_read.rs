@@ -115,16 +115,22 @@ fn bench(c: &mut Criterion) {
             black_box(ply.payload["vertex"].len())
         })
     });
+    // The input copy is made outside the timed part: `read_views_from_bytes` takes
+    // its bytes by value.
     g.bench_function("lacuna_read_views", |b| {
-        b.iter(|| {
-            let v = lacuna::io::read_views_from_bytes(
-                "bench.ply",
-                black_box(bytes.clone()),
-                &lacuna::io::ReadParams::default(),
-            )
-            .expect("views");
-            black_box(v[0].points.len())
-        })
+        b.iter_batched(
+            || bytes.clone(),
+            |owned| {
+                let v = lacuna::io::read_views_from_bytes(
+                    "bench.ply",
+                    owned,
+                    &lacuna::io::ReadParams::default(),
+                )
+                .expect("views");
+                black_box(v[0].points.len())
+            },
+            criterion::BatchSize::LargeInput,
+        )
     });
     g.bench_function("ply_rs_bw_default_element", |b| {
         b.iter(|| bw_read::<ply_rs_bw::ply::DefaultElement>(black_box(&bytes)))

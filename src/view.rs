@@ -259,6 +259,24 @@ impl ViewBuilder {
         b
     }
 
+    /// A builder for scattered points that takes `points` as they are, dropping
+    /// and counting the invalid returns in place (no copy of a large view).
+    ///
+    /// ```
+    /// use lacuna::view::{InputKind, ViewBuilder};
+    /// let pts = vec![[1.0, 0.0, 1.0], [0.0; 3], [0.0, 1.0, 1.0], [1.0, 1.0, f64::NAN], [1.0, 1.0, 1.0]];
+    /// let v = ViewBuilder::from_points(InputKind::PlyPoints, [0.0; 3], pts).finish().unwrap();
+    /// assert_eq!((v.points.len(), v.invalid), (3, 2));
+    /// ```
+    pub fn from_points(kind: InputKind, viewpoint: P3, mut points: Vec<P3>) -> ViewBuilder {
+        let mut b = ViewBuilder::new(kind, viewpoint);
+        let before = points.len();
+        points.retain(|p| b.is_valid(p));
+        b.invalid = before - points.len();
+        b.points = points;
+        b
+    }
+
     /// Keep the input-index -> kept-index table so that faces can be added with
     /// input vertex indices ([`ViewBuilder::push_face`]).
     pub fn track_for_mesh(&mut self) {

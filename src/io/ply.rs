@@ -51,12 +51,11 @@ pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<Rang
         let size = grid_size(&header, cells.len()).map_err(|m| err(Some("range_grid"), None, m))?;
         build_grid(&data.vertices, cells, size, vp)
     } else {
-        let mut b = ViewBuilder::new(InputKind::PlyPoints, vp.unwrap_or([0.0; 3]));
-        b.reserve(data.vertices.len());
-        for &p in &data.vertices {
-            b.push(p);
-        }
-        Ok(b)
+        Ok(ViewBuilder::from_points(
+            InputKind::PlyPoints,
+            vp.unwrap_or([0.0; 3]),
+            data.vertices,
+        ))
     };
     let builder = result.map_err(|e| err(Some(&e.element), e.index, e.message))?;
     builder.finish().map_err(|source| ReadError::View {
@@ -355,12 +354,22 @@ impl Body<'_> {
                 "unexpected end of file",
             ));
         }
-        for record in rest.chunks_exact(size).take(def.count) {
-            out.push([
-                decode(fx.kind.clone(), &record[fx.offset..], big),
-                decode(fy.kind.clone(), &record[fy.offset..], big),
-                decode(fz.kind.clone(), &record[fz.offset..], big),
-            ]);
+        let records = rest.chunks_exact(size).take(def.count);
+        let all_float = [&fx, &fy, &fz].iter().all(|f| f.kind == ScalarType::Float);
+        if all_float && !big {
+            // The common case (scanner exports), without a type dispatch per value.
+            let f = |r: &[u8], o: usize| {
+                f64::from(f32::from_le_bytes([r[o], r[o + 1], r[o + 2], r[o + 3]]))
+            };
+            out.extend(records.map(|r| [f(r, fx.offset), f(r, fy.offset), f(r, fz.offset)]));
+        } else {
+            out.extend(records.map(|r| {
+                [
+                    decode(fx.kind.clone(), &r[fx.offset..], big),
+                    decode(fy.kind.clone(), &r[fy.offset..], big),
+                    decode(fz.kind.clone(), &r[fz.offset..], big),
+                ]
+            }));
         }
         self.pos += size * def.count;
         Ok(true)
