@@ -18,6 +18,7 @@ pub mod classify;
 pub mod config;
 pub mod detect;
 pub mod eval;
+pub mod geom;
 pub mod holes;
 pub mod io;
 pub mod mesh;

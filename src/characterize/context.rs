@@ -27,9 +27,9 @@ use std::collections::VecDeque;
 
 use nalgebra::{Matrix3, SymmetricEigen};
 
-use super::curve::{dot, norm};
 use super::shape_index::{Frame, PatchShape, patch_shape};
 use super::{Params, Surface};
+use crate::geom::{dist_sq, dot, norm};
 use crate::view::P3;
 
 /// PCA of a neighbourhood (eq. 1-3).
@@ -179,10 +179,6 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// Contour points per radius query in [`context_points`].
 const CONTEXT_STRIDE: usize = 4;
-
-fn dist_sq(a: P3, b: P3) -> f64 {
-    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
-}
 
 /// Surface indices within `radius` of any contour point, ascending, no repeats.
 ///

@@ -16,6 +16,7 @@
 use nalgebra::{Matrix1, Matrix2, Matrix3, SymmetricEigen};
 use serde::{Deserialize, Serialize};
 
+use crate::geom::{cross, dot, norm, sub};
 use crate::view::P3;
 
 /// Weights `w_j` of the least-squares fit (eq. 8).
@@ -91,26 +92,6 @@ pub const ROUNDOFF_FACTOR: f64 = 100.0;
 
 /// Reciprocal condition number below which a normal matrix counts as singular.
 const SINGULAR_RCOND: f64 = 1e-10;
-
-fn sub(a: P3, b: P3) -> P3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn dot(a: P3, b: P3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: P3, b: P3) -> P3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn norm(a: P3) -> f64 {
-    dot(a, a).sqrt()
-}
 
 fn scaled(a: P3, k: f64) -> P3 {
     [a[0] * k, a[1] * k, a[2] * k]

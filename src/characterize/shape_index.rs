@@ -11,7 +11,7 @@
 
 use nalgebra::{Matrix6, Vector6};
 
-use super::curve::{cross, dot, norm};
+use crate::geom::{cross, dot, norm};
 use crate::view::P3;
 
 /// Principal curvatures and shape index of a fitted surface patch.

@@ -22,6 +22,7 @@ use ply_rs_bw::ply::{
 };
 
 use super::{ReadError, ReadParams, one_line};
+use crate::geom::{cross, norm, sub};
 use crate::view::{InputKind, P3, RangeView, ViewBuilder};
 
 /// How far away the assumed viewpoint of a range grid is, in bounding-box
@@ -685,22 +686,6 @@ fn grid_size(header: &Header, cells: usize) -> Result<GridSize, String> {
         ));
     }
     Ok(size)
-}
-
-fn sub(a: P3, b: P3) -> P3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: P3, b: P3) -> P3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn norm(a: P3) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 /// The assumed viewpoint of a range grid: `centroid + 10 x diagonal x n`, where `n`

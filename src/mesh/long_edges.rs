@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use super::spacing::{length_2d, local_spacing, median};
 use super::{NONE, TriMesh};
-use crate::view::{InputKind, P3, Projection, RangeView};
+use crate::geom::dist;
+use crate::view::{InputKind, Projection, RangeView};
 
 /// Parameters of the long-edge rule. `Default` gives the shipped values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,10 +70,6 @@ pub fn default_k(kind: InputKind) -> usize {
         InputKind::PlyPoints => 3,
         _ => 2,
     }
-}
-
-fn dist(a: P3, b: P3) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
 /// Applies the rule to every edge of `mesh` (whose points are `view.points`).

@@ -7,6 +7,7 @@
 //! | `spherical` | (azimuth, elevation) around the viewpoint, radians | distance from the viewpoint |
 //! | `xy` | `(x, y)` | height `z` (absolute step rule) |
 
+use crate::geom::{cross, dot, normalize, sub};
 use crate::view::{P3, Projection, RangeView};
 
 /// Projected positions of a view's points.
@@ -24,27 +25,6 @@ pub struct Projected {
 pub enum ProjectionError {
     /// `pixel` asked of a view that has no pixel grid.
     NotOrganized,
-}
-
-pub(crate) fn sub(a: P3, b: P3) -> P3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn dot(a: P3, b: P3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: P3, b: P3) -> P3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn normalize(a: P3) -> Option<P3> {
-    let n = dot(a, a).sqrt();
-    (n > 0.0 && n.is_finite()).then(|| [a[0] / n, a[1] / n, a[2] / n])
 }
 
 /// An orthonormal frame `(e1, e2, d)` around the view's mean viewing direction.

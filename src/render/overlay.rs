@@ -29,7 +29,8 @@
 //! text is 8 x 8 pixels times `round(1 unit)`, at least 2 (16-pixel glyphs).
 
 use crate::classify::Class;
-use crate::mesh::projection::{cross, dot, normalize as unit, project, range_of, sub};
+use crate::geom::{cross, dot, normalize as unit, sub};
+use crate::mesh::projection::{project, range_of};
 use crate::outcome::ViewOutcome;
 use crate::view::{InputKind, P3, Projection};
 
