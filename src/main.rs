@@ -56,6 +56,23 @@ struct SynthArgs {
     /// Image height, pixels.
     #[arg(long, default_value_t = 192)]
     height: u32,
+    /// Scales the depth noise and its quantization (variants of the benchmark's
+    /// sensor; 1: 0.5-2 mm z^2 noise, 0-1.5 mm z^2 steps).
+    #[arg(long, default_value_t = 1.0)]
+    noise_scale: f64,
+    /// Scales the projector baseline (1: 4-15 cm).
+    #[arg(long, default_value_t = 1.0)]
+    baseline_scale: f64,
+    /// Projector side: random (along x, either side), left, right, above, below.
+    #[arg(long, default_value = "random", value_parser = ["random", "left", "right", "above", "below"])]
+    projector: String,
+    /// Dropout patch outlines: harmonic (a radius modulated by random harmonics),
+    /// lobes (a union of overlapping balls), mixed (either).
+    #[arg(long, default_value = "harmonic", value_parser = ["harmonic", "lobes", "mixed"])]
+    dropouts: String,
+    /// Objects: all (analytic shapes and meshes), basic (analytic only), meshes (meshes only).
+    #[arg(long, default_value = "all", value_parser = ["all", "basic", "meshes"])]
+    objects: String,
 }
 
 #[derive(Args)]
@@ -82,11 +99,34 @@ struct EvalArgs {
 }
 
 fn synth(a: &SynthArgs) -> Result<ExitCode> {
+    use lacuna::synth::scene::{Dropouts, ObjectSet, ProjectorSide, Variant};
+    let variant = Variant {
+        noise_scale: a.noise_scale,
+        baseline_scale: a.baseline_scale,
+        projector: match a.projector.as_str() {
+            "left" => ProjectorSide::Left,
+            "right" => ProjectorSide::Right,
+            "above" => ProjectorSide::Above,
+            "below" => ProjectorSide::Below,
+            _ => ProjectorSide::Random,
+        },
+        dropouts: match a.dropouts.as_str() {
+            "lobes" => Dropouts::Lobes,
+            "mixed" => Dropouts::Mixed,
+            _ => Dropouts::Harmonic,
+        },
+        objects: match a.objects.as_str() {
+            "basic" => ObjectSet::Basic,
+            "meshes" => ObjectSet::Meshes,
+            _ => ObjectSet::All,
+        },
+    };
     let p = lacuna::synth::SynthParams {
         seed: a.seed,
         count: a.count,
         width: a.width,
         height: a.height,
+        variant,
     };
     let mut log = |line: &str| eprintln!("{line}");
     let s = lacuna::synth::synth(&a.out, &p, &mut log)?;
@@ -138,6 +178,11 @@ struct TrainArgs {
     /// Provenance note recorded in the model [default: empty].
     #[arg(long)]
     note: Option<String>,
+
+    /// Model inputs, comma-separated feature names [default: every feature but
+    /// the scene-unit perimeter and area].
+    #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
+    features: Vec<String>,
 }
 
 #[derive(Args)]
@@ -711,11 +756,23 @@ fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
 fn train(a: &TrainArgs) -> Result<ExitCode> {
     use lacuna::model::train::{self, TrainParams};
     let set = train::load_dirs(&a.data)?;
-    let params = TrainParams {
+    let mut params = TrainParams {
         l2: a.l2.unwrap_or(1.0),
         note: a.note.clone().unwrap_or_default(),
         ..TrainParams::default()
     };
+    if !a.features.is_empty() {
+        params.features.clear();
+        for f in &a.features {
+            let Some(&name) = lacuna::model::FEATURE_NAMES.iter().find(|n| **n == f) else {
+                anyhow::bail!(
+                    "unknown feature {f:?}; known: {}",
+                    lacuna::model::FEATURE_NAMES.join(", ")
+                );
+            };
+            params.features.push(name);
+        }
+    }
     let data = a.data.iter().map(|d| d.display().to_string()).collect();
     let mut model = train::train(&set.samples, &params, data)?;
     model.training.unmatched = set.unmatched.len();

@@ -3,7 +3,10 @@
 
 use lacuna::synth::labels::{Region, decode_pgm};
 use lacuna::synth::raycast::{Cutout, Frame, Placed, Shape};
-use lacuna::synth::scene::{Object, Scene, Sensor, mesh_object, random_scene, wall};
+use lacuna::synth::scene::{
+    Dropouts, Object, ObjectSet, ProjectorSide, Scene, Sensor, Variant, mesh_object, random_scene,
+    random_scene_with, wall,
+};
 use lacuna::synth::{scene_files, scene_name};
 
 fn holes(regions: &[Region]) -> Vec<&Region> {
@@ -158,3 +161,105 @@ fn exr_and_ply_read_back_with_the_scene_geometry() {
     assert!(n > 100.0);
     assert!((ply[0].points.len() as f64 - n).abs() < 0.1 * n);
 }
+
+/// FNV-1a of the four files of a scene.
+fn fingerprint(f: &lacuna::synth::SceneFiles) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for b in [&f.exr, &f.ply, &f.labels, &f.label_image] {
+        for &x in b.iter() {
+            h = (h ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+#[test]
+fn default_variant_reproduces_the_benchmark_scenes_and_variants_change_them() {
+    let (w, h) = (64, 48);
+    let base = scene_files(&random_scene(3, w, h), "s").unwrap();
+    let same = scene_files(&random_scene_with(3, w, h, &Variant::default()), "s").unwrap();
+    assert_eq!(base, same);
+    // pinned: the files of the default generator (the benchmark scenes of
+    // docs/BENCHMARK.md; its held-out EXR rows reproduce with this generator)
+    assert_eq!(
+        fingerprint(&base),
+        PINNED_SCENE_3,
+        "{:#x}",
+        fingerprint(&base)
+    );
+
+    let default = random_scene(3, w, h);
+    let with = |v: Variant| random_scene_with(3, w, h, &v);
+    // noise and projector settings change the sensor, not the objects
+    let noisy = with(Variant {
+        noise_scale: 2.0,
+        ..Variant::default()
+    });
+    assert_eq!(noisy.sensor.noise, 2.0 * default.sensor.noise);
+    assert_eq!(noisy.objects.len(), default.objects.len());
+    assert_ne!(scene_files(&noisy, "s").unwrap().exr, base.exr);
+    let above = with(Variant {
+        projector: ProjectorSide::Above,
+        baseline_scale: 2.0,
+        ..Variant::default()
+    });
+    let (p0, p1) = (
+        default.sensor.projector.unwrap(),
+        above.sensor.projector.unwrap(),
+    );
+    assert_eq!(p1[0], 0.0);
+    assert!(p1[1] < 0.0 && (p1[1].abs() - 2.0 * p0[0].abs()).abs() < 1e-12);
+    // the second dropout generator makes lobed patches
+    let mut lobed = 0;
+    for seed in 0..8 {
+        let s = random_scene_with(
+            seed,
+            w,
+            h,
+            &Variant {
+                dropouts: Dropouts::Lobes,
+                ..Variant::default()
+            },
+        );
+        for o in &s.objects {
+            for p in &o.patches {
+                assert!(p.harmonics.is_empty() && p.lobes.len() >= 3);
+                assert!(p.contains(p.center));
+                lobed += 1;
+            }
+        }
+    }
+    assert!(lobed > 0);
+    // object sets
+    let names = |v: ObjectSet| -> Vec<String> {
+        (0..6)
+            .flat_map(|seed| {
+                let o = random_scene_with(
+                    seed,
+                    w,
+                    h,
+                    &Variant {
+                        objects: v,
+                        ..Variant::default()
+                    },
+                )
+                .objects;
+                o.into_iter().map(|o| o.name)
+            })
+            .filter(|n| n != "wall" && n != "floor")
+            .collect()
+    };
+    let meshes = lacuna::synth::scene::mesh_names();
+    assert!(
+        names(ObjectSet::Meshes)
+            .iter()
+            .all(|n| meshes.contains(&n.as_str()))
+    );
+    assert!(
+        names(ObjectSet::Basic)
+            .iter()
+            .all(|n| !meshes.contains(&n.as_str()))
+    );
+}
+
+const PINNED_SCENE_3: u64 = 0xe717_8e28_fbe9_8f47;

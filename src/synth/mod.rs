@@ -63,6 +63,8 @@ pub struct SynthParams {
     pub width: u32,
     /// Image height, pixels.
     pub height: u32,
+    /// Generator settings (default: the benchmark's scenes).
+    pub variant: scene::Variant,
 }
 
 impl Default for SynthParams {
@@ -72,6 +74,7 @@ impl Default for SynthParams {
             count: 10,
             width: 256,
             height: 192,
+            variant: scene::Variant::default(),
         }
     }
 }
@@ -202,13 +205,21 @@ pub fn synth(
             p.width, p.height
         )));
     }
+    let v = &p.variant;
+    let ok = |x: f64| x.is_finite() && x >= 0.0;
+    if !ok(v.noise_scale) || !ok(v.baseline_scale) {
+        return Err(SynthError::Params(format!(
+            "noise scale {} and baseline scale {} must be finite and >= 0",
+            v.noise_scale, v.baseline_scale
+        )));
+    }
     std::fs::create_dir_all(dir).map_err(|source| SynthError::Folder {
         path: dir.display().to_string(),
         source,
     })?;
     let mut summary = SynthSummary::default();
     for seed in p.seed..p.seed.saturating_add(p.count) {
-        let s = scene::random_scene(seed, p.width, p.height);
+        let s = scene::random_scene_with(seed, p.width, p.height, &p.variant);
         let name = scene_name(seed);
         let files = scene_files(&s, &name)?;
         write_scene(dir, &files)?;

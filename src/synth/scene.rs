@@ -39,12 +39,22 @@ pub struct Patch {
     pub radius: f64,
     /// `(amplitude, phase)` of harmonics `k = 2, 3, ...`.
     pub harmonics: Vec<(f64, f64)>,
+    /// The second edge generator ([`Dropouts::Lobes`]): when not empty, the patch
+    /// is the union of these balls `(center offset, radius)` around `center`
+    /// instead of the harmonic outline.
+    pub lobes: Vec<(V3, f64)>,
 }
 
 impl Patch {
     /// Whether world point `p` is on the patch.
     pub fn contains(&self, p: V3) -> bool {
         let off = sub(p, self.center);
+        if !self.lobes.is_empty() {
+            return self.lobes.iter().any(|&(c, r)| {
+                let q = sub(off, c);
+                q[0] * q[0] + q[1] * q[1] + q[2] * q[2] < r * r
+            });
+        }
         let d2 = off[0] * off[0] + off[1] * off[1] + off[2] * off[2];
         let rmax = self.radius * (1.0 + self.harmonics.iter().map(|h| h.0).sum::<f64>());
         if d2 > rmax * rmax {
@@ -274,11 +284,7 @@ fn random_cutouts(rng: &mut Rng, half: [f64; 2], n: usize) -> Vec<Cutout> {
 }
 
 fn random_patch(rng: &mut Rng, center: V3) -> Patch {
-    let kind = match pick(rng, 3) {
-        0 => PatchKind::Dark,
-        1 => PatchKind::Specular,
-        _ => PatchKind::Dim,
-    };
+    let kind = patch_kind(rng);
     let nh = 2 + pick(rng, 8);
     let harmonics = (0..nh)
         .map(|k| {
@@ -293,6 +299,46 @@ fn random_patch(rng: &mut Rng, center: V3) -> Patch {
         center,
         radius: (range(rng, 0.02f64.ln(), 0.3f64.ln())).exp(),
         harmonics,
+        lobes: Vec::new(),
+    }
+}
+
+fn patch_kind(rng: &mut Rng) -> PatchKind {
+    match pick(rng, 3) {
+        0 => PatchKind::Dark,
+        1 => PatchKind::Specular,
+        _ => PatchKind::Dim,
+    }
+}
+
+/// The second ragged-edge generator: 3-10 balls, each placed by a random step
+/// from an earlier one, radii 0.3-1 of an overall size log-uniform in 2-30 cm.
+fn lobed_patch(rng: &mut Rng, center: V3) -> Patch {
+    let kind = patch_kind(rng);
+    let size = (range(rng, 0.02f64.ln(), 0.3f64.ln())).exp();
+    let n = 3 + pick(rng, 8);
+    let mut lobes: Vec<(V3, f64)> = Vec::with_capacity(n);
+    for i in 0..n {
+        let r = size * range(rng, 0.3, 1.0);
+        let c = if i == 0 {
+            [0.0; 3]
+        } else {
+            let (from, fr) = lobes[pick(rng, i)];
+            let dir = normalize([
+                range(rng, -1.0, 1.0),
+                range(rng, -1.0, 1.0),
+                range(rng, -1.0, 1.0),
+            ]);
+            add(from, scale(dir, fr.max(r) * range(rng, 0.5, 1.0)))
+        };
+        lobes.push((c, r));
+    }
+    Patch {
+        kind,
+        center,
+        radius: size,
+        harmonics: Vec::new(),
+        lobes,
     }
 }
 
@@ -308,6 +354,76 @@ fn in_view(rng: &mut Rng, z: f64, s: &Sensor, spread: f64) -> V3 {
     ]
 }
 
+/// Where the projector sits (`lacuna synth --projector`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProjectorSide {
+    /// Along x, left or right at random (the benchmark's scenes).
+    #[default]
+    Random,
+    /// Along -x.
+    Left,
+    /// Along +x.
+    Right,
+    /// Along -y (above the camera: a vertical baseline).
+    Above,
+    /// Along +y.
+    Below,
+}
+
+/// The ragged-edge generator of the material patches (`lacuna synth --dropouts`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Dropouts {
+    /// A radius modulated by 2-9 random harmonics (the benchmark's scenes).
+    #[default]
+    Harmonic,
+    /// A union of 3-10 overlapping balls of random size around the centre: a
+    /// scalloped outline with concave notches.
+    Lobes,
+    /// Either, at random.
+    Mixed,
+}
+
+/// The objects in front of the wall (`lacuna synth --objects`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ObjectSet {
+    /// Plates, shells, spheres, boxes, cylinders and meshes (the benchmark's scenes).
+    #[default]
+    All,
+    /// The analytic shapes only (no meshes).
+    Basic,
+    /// The shipped meshes only.
+    Meshes,
+}
+
+/// Settings of the scene generator beyond the seed and image size; the default
+/// is the benchmark's generator ([`random_scene`]), the others are the variants
+/// of the classifier's generalization test (docs/BENCHMARK.md, "Classifier").
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variant {
+    /// Scales the depth noise and quantization (1).
+    pub noise_scale: f64,
+    /// Scales the projector baseline (1: 4-15 cm).
+    pub baseline_scale: f64,
+    /// Where the projector sits.
+    pub projector: ProjectorSide,
+    /// The dropout patches' edge generator.
+    pub dropouts: Dropouts,
+    /// The object set.
+    pub objects: ObjectSet,
+}
+
+impl Default for Variant {
+    fn default() -> Self {
+        Variant {
+            noise_scale: 1.0,
+            baseline_scale: 1.0,
+            projector: ProjectorSide::Random,
+            dropouts: Dropouts::Harmonic,
+            objects: ObjectSet::All,
+        }
+    }
+}
+
 /// The benchmark scene of `seed`, rendered at `width` x `height`.
 ///
 /// Walls (sometimes beyond range), floors, plates and cylindrical shells with
@@ -316,18 +432,34 @@ fn in_view(rng: &mut Rng, z: f64, s: &Sensor, spread: f64) -> V3 {
 /// projector baseline of 4-15 cm on either side; depth noise and quantization
 /// growing with `z^2`.
 pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
+    random_scene_with(seed, width, height, &Variant::default())
+}
+
+/// The scene of `seed` with generator settings `v`; the default settings give
+/// [`random_scene`]. Noise and projector settings change the sensor only (same
+/// objects and patches); the dropout and object settings change the random stream
+/// from their first use on.
+pub fn random_scene_with(seed: u64, width: u32, height: u32, v: &Variant) -> Scene {
     let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
     let side = if rng.next_f64() < 0.5 { 1.0 } else { -1.0 };
+    let baseline = range(&mut rng, 0.04, 0.15) * v.baseline_scale;
+    let projector = match v.projector {
+        ProjectorSide::Random => [side * baseline, 0.0, 0.0],
+        ProjectorSide::Left => [-baseline, 0.0, 0.0],
+        ProjectorSide::Right => [baseline, 0.0, 0.0],
+        ProjectorSide::Above => [0.0, -baseline, 0.0],
+        ProjectorSide::Below => [0.0, baseline, 0.0],
+    };
     let sensor = Sensor {
         width,
         height,
         hfov: 60.0,
-        projector: Some([side * range(&mut rng, 0.04, 0.15), 0.0, 0.0]),
+        projector: Some(projector),
         max_range: range(&mut rng, 5.5, 9.0),
         grazing_deg: range(&mut rng, 72.0, 82.0),
         specular_deg: range(&mut rng, 15.0, 35.0),
-        noise: range(&mut rng, 0.0005, 0.002),
-        quantization: range(&mut rng, 0.0, 0.0015),
+        noise: range(&mut rng, 0.0005, 0.002) * v.noise_scale,
+        quantization: range(&mut rng, 0.0, 0.0015) * v.noise_scale,
     };
     let mut objects = Vec::new();
     if rng.next_f64() < 0.8 {
@@ -362,7 +494,12 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
             range(&mut rng, -0.6, 0.6),
             range(&mut rng, -PI, PI),
         );
-        let obj = match pick(&mut rng, 10) {
+        let choice = match v.objects {
+            ObjectSet::All => pick(&mut rng, 10),
+            ObjectSet::Basic => pick(&mut rng, 8),
+            ObjectSet::Meshes => 8,
+        };
+        let obj = match choice {
             0..=2 => {
                 let half = [range(&mut rng, 0.25, 0.7), range(&mut rng, 0.2, 0.6)];
                 let k = 1 + pick(&mut rng, 3);
@@ -461,7 +598,17 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
             }
         }
         if let Some((i, t)) = best {
-            let p = random_patch(&mut rng, add([0.0; 3], scale(d, t)));
+            let lobes = match v.dropouts {
+                Dropouts::Harmonic => false,
+                Dropouts::Lobes => true,
+                Dropouts::Mixed => rng.next_f64() < 0.5,
+            };
+            let c = add([0.0; 3], scale(d, t));
+            let p = if lobes {
+                lobed_patch(&mut rng, c)
+            } else {
+                random_patch(&mut rng, c)
+            };
             objects[i].patches.push(p);
         }
     }
