@@ -210,3 +210,67 @@ fn train_writes_a_model_that_detect_uses() {
     let bad = run(&["train", "--data", dir.path().to_str().unwrap()]);
     assert!(!bad.status.success());
 }
+
+#[test]
+fn the_shipped_models_pipeline_runs_on_a_few_synth_scenes() {
+    // benches/cls_train.sh in miniature: synth, detect --report, eval --labels-out, train
+    let dir = tempfile::tempdir().unwrap();
+    let p = |s: &str| dir.path().join(s).to_str().unwrap().to_string();
+    let scenes = p("scenes");
+    let o = run(&[
+        "synth", "--out", &scenes, "--seed", "1", "--count", "4", "--width", "128", "--height",
+        "96",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let reports = p("reports");
+    std::fs::create_dir(&reports).unwrap();
+    let mut args = vec!["detect".to_string()];
+    for seed in 1..5 {
+        args.push(format!("{scenes}/scene-{seed:05}.exr"));
+    }
+    args.extend(["--report".into(), format!("{reports}/exr.jsonl")]);
+    let o = run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let labels = format!("{reports}/labels.tsv");
+    let o = run(&[
+        "eval",
+        "--data",
+        &scenes,
+        "--reports",
+        &reports,
+        "--labels-out",
+        &labels,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // the model profile's threshold in force is the model's
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("0.5000 (report"), "{table}");
+    let model = p("model.json");
+    let o = run(&[
+        "train",
+        "--data",
+        &reports,
+        "--features",
+        "nearer_share,farther_share,angular_area",
+        "-o",
+        &model,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = Model::from_file(std::path::Path::new(&model)).unwrap();
+    let names: Vec<&str> = m.features.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["nearer_share", "farther_share", "angular_area"]);
+    assert!(m.training.artifacts > 0 && m.training.openings > 0);
+    let bad = run(&["train", "--data", &reports, "--features", "nope"]);
+    assert!(!bad.status.success());
+}
+
+#[test]
+fn the_shipped_model_is_the_synth_trained_one() {
+    let m = Model::builtin().unwrap();
+    assert!(
+        m.training.note.contains("lacuna synth"),
+        "{}",
+        m.training.note
+    );
+    assert!(m.features.iter().all(|f| f.name != "irregularity"));
+}
