@@ -27,25 +27,31 @@ for s in sets:
               f"| {f3(f['score']['auc'])} | {f3(bal)} | {f3(size)} | {bal - size:+.3f} "
               f"| {f3(pf['score']['auc'] if pf else None)} | {f3(pf['score']['balanced_accuracy'] if pf else None)} |")
 print()
-# per cause: one row per cause, per set "accuracy on the cause's holes (EXR / PLY)"
-# and "AUC of the cause against every hole of the other class (EXR / PLY)"
-head = "| label | cause | " + " | ".join(f"{s} holes | {s} acc | {s} AUC" for s in sets) + " |"
-print(head)
-print("| --- | --- | " + " | ".join("--- | --- | ---" for _ in sets) + " |")
+# per cause: one table of the share of the cause's holes called its class, one of
+# the AUC of the cause against every hole of the other class (EXR / PLY per set);
+# the holes column is the first set's
 causes = []
 for s in sets:
     for c in load(f"{out}/{s}/eval.json")["formats"][0]["causes"]:
         if (c["label"], c["cause"]) not in causes:
             causes.append((c["label"], c["cause"]))
-for label, cause in causes:
-    cells = []
-    for s in sets:
-        fm = load(f"{out}/{s}/eval.json")["formats"]
-        cc = [next((x for x in f["causes"] if x["cause"] == cause), None) for f in fm]
-        def j(key, fmt):
-            return " / ".join("-" if c is None or c.get(key) is None else fmt(c[key]) for c in cc)
-        cells.append(f"{j('holes', str)} | {j('score_accuracy', f3)} | {j('score_auc', f3)}")
-    print(f"| {label} | {cause} | " + " | ".join(cells) + " |")
+for key in ("score_accuracy", "score_auc"):
+    print(f"{key}:")
+    print()
+    print(f"| label | cause | {sets[0]} holes | " + " | ".join(sets) + " |")
+    print("| --- | --- | --- |" + " --- |" * len(sets))
+    for label, cause in causes:
+        cells = []
+        for i, s in enumerate(sets):
+            fm = load(f"{out}/{s}/eval.json")["formats"]
+            cc = [next((x for x in f["causes"] if x["cause"] == cause), None) for f in fm]
+            def j(k, fmt):
+                return " / ".join("-" if c is None or c.get(k) is None else fmt(c[k]) for c in cc)
+            if i == 0:
+                cells.append(j("holes", str))
+            cells.append(j(key, f3))
+        print(f"| {label} | {cause} | " + " | ".join(cells) + " |")
+    print()
 print()
 # openings by what the sensor sees through them (labels.json `behind`): share
 # called opening, EXR / PLY
