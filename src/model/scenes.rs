@@ -12,8 +12,9 @@
 //!   plate that fills the view; behind it a wall seen through the hole (itself
 //!   partly shadowed by the plate), or, for a third, nothing within range.
 //!
-//! Every scene is deterministic in its seed. The scenes are toy geometry: a
-//! model trained on them is provisional (`docs/ALGORITHM.md`, "Classifier").
+//! Every scene is deterministic in its seed. The scenes are toy geometry, kept for
+//! tests; the shipped model is trained on `lacuna synth` scenes (`docs/BENCHMARK.md`,
+//! "Classifier").
 
 use crate::synth::fixtures::Rng;
 use crate::view::{InputKind, Intrinsics, P3, RangeView, ViewBuilder};
