@@ -1,7 +1,7 @@
 //! Writes a labeled scene set for `lacuna train` (see `lacuna::model::scenes`):
 //!
 //! ```text
-//! cargo run --release --example cls_scenes -- DIR SEED COUNT [KINDS] [WIDTHxHEIGHT] [NOISE]
+//! cargo bench --bench cls_scenes -- DIR SEED COUNT [KINDS] [WIDTHxHEIGHT] [NOISE]
 //! ```
 //!
 //! KINDS is a comma-separated list of `shadow`, `dropout`, `opening` (default
@@ -10,7 +10,11 @@
 use lacuna::model::scenes::{Kind, Sensor, write_set};
 
 fn main() -> Result<(), String> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    // `cargo bench` adds `--bench` to the arguments of a harness-less bench.
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
     let usage = "usage: cls_scenes DIR SEED COUNT [KINDS] [WxH] [NOISE]";
     let (Some(dir), Some(seed), Some(count)) = (args.first(), args.get(1), args.get(2)) else {
         return Err(usage.into());
