@@ -43,11 +43,9 @@ pub struct ViewTimings {
     pub characterize: f64,
 }
 
-/// One processed view.
-#[derive(Debug, Clone)]
-pub struct ViewOutcome {
-    /// The input view.
-    pub view: RangeView,
+/// The triangulation of a view, summed up (the mesh itself is not kept).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshStats {
     /// The triangulation domain used.
     pub projection: Projection,
     /// Triangles of the triangulation (or mesh faces).
@@ -60,6 +58,15 @@ pub struct ViewOutcome {
     pub nonmanifold_edges: usize,
     /// Median local spacing `h(v)`, 2D domain units.
     pub median_spacing: f64,
+}
+
+/// One processed view.
+#[derive(Debug, Clone)]
+pub struct ViewOutcome {
+    /// The input view.
+    pub view: RangeView,
+    /// What the triangulation was.
+    pub mesh: MeshStats,
     /// Kept faces, borders, counts (its `holes` are moved into `holes` below).
     pub detection: Detection,
     /// The holes, ordered by id.

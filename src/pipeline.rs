@@ -398,7 +398,7 @@ pub fn summary_line(input: &str, o: &ViewOutcome) -> String {
     format!(
         "{input}{name}: {} points, {} triangles, {} holes ({} artifact, {} opening, {} unclassified), {} borders, {} islands, {:.2} s",
         o.view.points.len(),
-        o.triangles,
+        o.mesh.triangles,
         o.holes.len(),
         classes[0],
         classes[1],

@@ -13,8 +13,8 @@ use crate::detect::{ViewDetection, detect_view};
 use crate::holes::{Detection, Hole};
 use crate::mesh::TriangulateError;
 use crate::mesh::projection::range_of;
-use crate::outcome::{HoleOutcome, ViewOutcome, ViewTimings};
-use crate::view::{P3, Projection, RangeView};
+use crate::outcome::{HoleOutcome, MeshStats, ViewOutcome, ViewTimings};
+use crate::view::{P3, RangeView};
 
 /// A view after detection, shared read-only by the characterization of its
 /// contours.
@@ -31,18 +31,8 @@ pub struct DetectedView {
     /// The kept surface in the 2D domain, with ranges, for the depth-relation
     /// cue; `None` when the view has no hole.
     pub domain: Option<Domain>,
-    /// Triangulation domain.
-    pub projection: Projection,
-    /// Triangles of the triangulation.
-    pub triangles: usize,
-    /// Exact 2D duplicates.
-    pub duplicates: usize,
-    /// Points behind the viewpoint.
-    pub unprojectable: usize,
-    /// Non-manifold mesh edges.
-    pub nonmanifold_edges: usize,
-    /// Median `h(v)`.
-    pub median_spacing: f64,
+    /// What the triangulation was.
+    pub mesh: MeshStats,
     /// Seconds spent so far (read, triangulate, detect).
     pub timings: ViewTimings,
 }
@@ -79,12 +69,14 @@ pub fn detect_stage(
     });
     let index_seconds = t0.elapsed().as_secs_f64();
     Ok(DetectedView {
-        projection: mesh.projection,
-        triangles: mesh.triangles.len(),
-        duplicates: mesh.duplicates,
-        unprojectable: mesh.unprojectable,
-        nonmanifold_edges: mesh.nonmanifold_edges,
-        median_spacing: removal.median_spacing,
+        mesh: MeshStats {
+            projection: mesh.projection,
+            triangles: mesh.triangles.len(),
+            duplicates: mesh.duplicates,
+            unprojectable: mesh.unprojectable,
+            nonmanifold_edges: mesh.nonmanifold_edges,
+            median_spacing: removal.median_spacing,
+        },
         timings: ViewTimings {
             read: read_seconds,
             triangulate: timings.triangulate,
@@ -141,7 +133,7 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
 /// The physical cues of `hole` (its 3D contour given), from the view's 2D domain.
 fn hole_cues(d: &DetectedView, hole: &Hole, contour: &[P3], config: &Config) -> cues::Cues {
     let vp = d.view.viewpoint;
-    let range = |&i: &u32| range_of(d.view.points[i as usize], vp, d.projection);
+    let range = |&i: &u32| range_of(d.view.points[i as usize], vp, d.mesh.projection);
     let at = |&i: &u32| {
         d.positions
             .get(i as usize)
@@ -181,12 +173,7 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         surface: None,
         positions: s.positions.clone(),
         domain: None,
-        projection: s.projection,
-        triangles: s.triangles,
-        duplicates: s.duplicates,
-        unprojectable: s.unprojectable,
-        nonmanifold_edges: s.nonmanifold_edges,
-        median_spacing: s.median_spacing,
+        mesh: s.mesh,
         timings: s.timings,
     });
     let mut detection = d.detection;
@@ -204,12 +191,7 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         .collect();
     ViewOutcome {
         view: d.view,
-        projection: d.projection,
-        triangles: d.triangles,
-        duplicates: d.duplicates,
-        unprojectable: d.unprojectable,
-        nonmanifold_edges: d.nonmanifold_edges,
-        median_spacing: d.median_spacing,
+        mesh: d.mesh,
         detection,
         holes,
         timings,

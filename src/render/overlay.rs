@@ -123,7 +123,7 @@ impl Frame {
         let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
         let extent = if extent > 0.0 { extent } else { 1.0 };
         let max_side = f64::from(p.max_side.max(p.min_side).max(16));
-        let natural = extent / o.median_spacing;
+        let natural = extent / o.mesh.median_spacing;
         let side = if natural.is_finite() && natural > 0.0 {
             natural.clamp(min_side, max_side)
         } else {
@@ -174,17 +174,17 @@ impl Frame {
 /// 2D positions of an unorganized view, oriented for reading (see the module
 /// docs).
 fn display_domain(o: &ViewOutcome) -> Vec<Option<[f64; 2]>> {
-    if o.projection == Projection::Perspective {
+    if o.mesh.projection == Projection::Perspective {
         return camera_domain(o);
     }
-    let projected = match project(&o.view, o.projection) {
+    let projected = match project(&o.view, o.mesh.projection) {
         Ok(p) => p.positions,
         Err(_) => return vec![None; o.view.points.len()],
     };
     projected
         .into_iter()
         .map(|q| {
-            q.map(|[a, b]| match o.projection {
+            q.map(|[a, b]| match o.mesh.projection {
                 Projection::Pixel => [a, b],
                 Projection::Xy => [a, -b],
                 Projection::Spherical => [-a, -b],
@@ -234,7 +234,7 @@ struct Shader {
 
 impl Shader {
     fn new(o: &ViewOutcome) -> Shader {
-        let projection = o.projection;
+        let projection = o.mesh.projection;
         let mut keys: Vec<f64> = o
             .view
             .points
@@ -376,7 +376,7 @@ fn draw_surface(o: &ViewOutcome, frame: &Frame, shader: &Shader, canvas: &mut Ca
         canvas.triangle([a, b, c], key, colour, &mut depth);
     }
     // Points no triangle covers (isolated points, or no faces at all).
-    let r = (0.5 * o.median_spacing * frame.scale).clamp(0.5, 4.0 * frame.unit);
+    let r = (0.5 * o.mesh.median_spacing * frame.scale).clamp(0.5, 4.0 * frame.unit);
     for (i, q) in frame.points.iter().enumerate() {
         let Some([x, y]) = *q else { continue };
         let (px, py) = (x.floor() as i64, y.floor() as i64);
