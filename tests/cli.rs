@@ -642,3 +642,42 @@ fn a_failing_output_leaves_neither_the_streamed_ply_nor_its_temporary_file() {
     assert!(png.exists());
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2);
 }
+
+#[test]
+fn negative_numbers_are_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "p.ply", plane_with_gap(0.1));
+    let input = input.to_str().unwrap();
+    let spaced = run(&[
+        "detect",
+        input,
+        "--profile",
+        "paper",
+        "--threshold",
+        "-0.99",
+        "--viewpoint",
+        "-0,0,0",
+        "--report",
+        "-",
+        "--no-timings",
+    ]);
+    assert!(spaced.status.success(), "{}", stderr(&spaced));
+    let v: Value = serde_json::from_slice(&spaced.stdout).unwrap();
+    assert_eq!(v["params"]["classify"]["threshold"].as_f64(), Some(-0.99));
+    let joined = run(&[
+        "detect",
+        input,
+        "--profile",
+        "paper",
+        "--threshold=-0.99",
+        "--viewpoint=-0,0,0",
+        "--report",
+        "-",
+        "--no-timings",
+    ]);
+    assert_eq!(spaced.stdout, joined.stdout, "the same run either way");
+    // A negative value out of range is still refused, in one line, exit 2.
+    let o = run(&["detect", input, "--alpha", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("alpha"), "{}", stderr(&o));
+}

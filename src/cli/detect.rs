@@ -1,0 +1,172 @@
+//! `lacuna detect`: inputs and outputs of a run, with the parameters of
+//! [`ParamArgs`], into a [`Job`] for [`lacuna::pipeline::run`].
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use lacuna::io::Input;
+use lacuna::io::atomic::Target;
+use lacuna::pipeline::{Event, Job, PlyOutput, run};
+
+use super::params::ParamArgs;
+
+/// The arguments of `lacuna detect`.
+#[derive(Args, Debug, Clone)]
+pub struct DetectArgs {
+    /// Inputs: PLY (points, range_grid or mesh), EXR depth maps, LAS/LAZ files;
+    /// folders (their .ply .exr .las .laz files); glob patterns; `-` reads one
+    /// file from standard input.
+    #[arg(value_name = "INPUT")]
+    pub inputs: Vec<String>,
+
+    /// Also read inputs from a list file, one per line (`#` comments), `-` for
+    /// standard input [default: none].
+    #[arg(long, value_name = "FILE|-")]
+    pub list: Option<String>,
+
+    /// Process only shard K of N: the inputs at positions K, K+N, K+2N... (1-based)
+    /// of the expanded, ordered input list [default: all inputs].
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+
+    /// Never show the progress bar (it is shown on a terminal for several inputs).
+    #[arg(long)]
+    pub no_progress: bool,
+
+    /// Annotated PLY output: a file, `-` for standard output, or a folder (for
+    /// several inputs, or when it exists as a folder) [default: no PLY].
+    #[arg(short, long, value_name = "OUT")]
+    pub output: Option<String>,
+
+    /// JSON report: a file or `-` for standard output [default: no report].
+    #[arg(long, value_name = "FILE|-")]
+    pub report: Option<String>,
+
+    /// Overlay PNG of each view (holes coloured by class, borders, ids, legend):
+    /// a file, `-`, or a folder, named like -o [default: no PNG].
+    #[arg(long, value_name = "FILE|DIR")]
+    pub png: Option<String>,
+
+    /// Worker threads per parallel stage [default: the number of cores].
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+
+    /// Write the annotated PLY as ascii instead of binary little endian.
+    #[arg(long)]
+    pub ascii: bool,
+
+    /// Name the PLY's vertex annotations scalar_hole, scalar_label,
+    /// scalar_irregularity, which CloudCompare loads as scalar fields without
+    /// asking [default: hole, label, irregularity].
+    #[arg(long)]
+    pub scalar_prefix: bool,
+
+    /// Leave timings out of the report (null), so that reports of the same input
+    /// are byte-identical across runs.
+    #[arg(long)]
+    pub no_timings: bool,
+
+    /// Print each hole's class, score and top contributing features on stderr.
+    #[arg(long)]
+    pub explain: bool,
+
+    /// `--config` and every parameter flag (last: their help headings follow).
+    #[command(flatten)]
+    pub params: ParamArgs,
+}
+
+/// The inputs expanded and the outputs planned.
+pub fn build_job(a: &DetectArgs) -> Result<Job> {
+    let config = a.params.config()?;
+    let list = match &a.list {
+        Some(l) => lacuna::batch::read_list(l)?,
+        None => Vec::new(),
+    };
+    if a.list.as_deref() == Some("-") && a.inputs.iter().any(|i| i == "-") {
+        bail!("standard input (-) can be used once: as one input or as the list");
+    }
+    let shard = a
+        .shard
+        .as_deref()
+        .map(str::parse::<lacuna::batch::Shard>)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
+    let inputs: Vec<Input> = lacuna::batch::expand(&a.inputs, &list, shard)?;
+    let dest = |o: &str| {
+        let p = PathBuf::from(o);
+        if o == "-" {
+            PlyOutput::Stdout
+        } else if inputs.len() > 1 || p.is_dir() || o.ends_with('/') {
+            PlyOutput::Dir(p)
+        } else {
+            PlyOutput::File(p)
+        }
+    };
+    let ply = a.output.as_deref().map(dest);
+    let png = a.png.as_deref().map(dest);
+    let jobs = match a.jobs {
+        Some(0) => bail!("--jobs must be at least 1"),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    Ok(Job {
+        inputs,
+        ply,
+        png,
+        report: a.report.as_deref().map(Target::parse),
+        config,
+        jobs,
+        ascii: a.ascii,
+        scalar_prefix: a.scalar_prefix,
+        timings: !a.no_timings,
+        explain: a.explain,
+    })
+}
+
+/// Runs `lacuna detect`: exit status 1 when an input failed.
+pub fn detect(a: &DetectArgs) -> Result<ExitCode> {
+    use std::io::IsTerminal;
+    let started = std::time::Instant::now();
+    let job = build_job(a)?;
+    let total = job.inputs.len();
+    let bar = (total > 1 && !a.no_progress && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(total as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} inputs, {elapsed} elapsed, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let mut log = |event: Event<'_>| match (event, &bar) {
+        (Event::Line(line), Some(b)) => b.println(line),
+        (Event::Line(line), None) => eprintln!("{line}"),
+        (Event::InputDone { done, .. }, Some(b)) => b.set_position(done as u64),
+        (Event::InputDone { .. }, None) => {}
+    };
+    let summary = run(&job, &mut log)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    if total > 1 {
+        eprintln!(
+            "{} files ({} failed), {} views, {} holes: {} artifact, {} opening, {} unclassified, {:.1} s",
+            summary.files,
+            summary.failed,
+            summary.views,
+            summary.holes,
+            summary.by_class[0],
+            summary.by_class[1],
+            summary.by_class[2],
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(if summary.failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}

@@ -1,0 +1,264 @@
+//! The parameter flags of `detect`, one struct per stage, each converting into
+//! that stage's `Params`; [`ParamArgs`] composes them into a validated
+//! [`Config`].
+//!
+//! To add a parameter: add its field to the library's `Params` (with its
+//! `Default`), then one entry in the matching table below: doc comment (the help
+//! text, ending in `[default: ...]`, or `help = dflt(..)` from the `Default`), the
+//! field, and the statement that sets it.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use lacuna::config::Config;
+use lacuna::holes::Outer;
+use lacuna::io::{DepthKind, SplitBy};
+use lacuna::{characterize, classify, detect, io};
+
+use super::{dflt, dflt_opt, number_or_off, parse_flag, parse_viewpoint, stage_args};
+
+fn defaults() -> Config {
+    Config::default()
+}
+
+stage_args! {
+    /// Readers: [`io::ReadParams`].
+    #[command(next_help_heading = "Input")]
+    pub struct ReadArgs => io::ReadParams {
+        /// EXR depth channel [default: the first of Z, depth, Y, R that exists].
+        #[arg(long)]
+        channel: Option<String> => |p, v| p.channel = Some(v),
+
+        /// EXR part, by name or index [default: the first part with the channel].
+        #[arg(long)]
+        part: Option<String> => |p, v| p.part = Some(v),
+
+        #[arg(long, value_name = "planar|radial",
+              help = dflt("EXR depth convention: along the optical axis or along the ray", "planar"))]
+        depth: Option<String> => |p, v| p.depth = match v.as_str() {
+            "planar" => DepthKind::Planar,
+            "radial" => DepthKind::Radial,
+            other => bail!("--depth takes planar or radial, got '{other}'"),
+        },
+
+        /// EXR depths above this are invalid [default: none].
+        #[arg(long, value_name = "Z")]
+        max_depth: Option<f64> => |p, v| p.max_depth = Some(v),
+
+        #[arg(long, value_name = "DEG",
+              help = dflt("horizontal field of view for default intrinsics, degrees", defaults().read.hfov))]
+        hfov: Option<f64> => |p, v| p.hfov = v,
+
+        /// Focal length along u, pixels [default: (W/2)/tan(hfov/2)].
+        #[arg(long)]
+        fx: Option<f64> => |p, v| p.fx = Some(v),
+
+        /// Focal length along v, pixels [default: fx from hfov].
+        #[arg(long)]
+        fy: Option<f64> => |p, v| p.fy = Some(v),
+
+        /// Principal point column, pixels [default: (W-1)/2].
+        #[arg(long)]
+        cx: Option<f64> => |p, v| p.cx = Some(v),
+
+        /// Principal point row, pixels [default: (H-1)/2].
+        #[arg(long)]
+        cy: Option<f64> => |p, v| p.cy = Some(v),
+
+        /// LAS/LAZ: one view per file (`none`) or per point source id (`source`)
+        /// [default: none].
+        #[arg(long, value_name = "none|source")]
+        split_by: Option<String> => |p, v| p.split_by = match v.as_str() {
+            "none" => SplitBy::None,
+            "source" => SplitBy::Source,
+            other => bail!("--split-by takes none or source, got '{other}'"),
+        },
+
+        /// Sensor position X,Y,Z for point inputs [default: the origin; assumed far
+        /// along the mean surface normal for Stanford range grids].
+        #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+        viewpoint: Option<String> => |p, v| p.viewpoint = Some(parse_viewpoint(&v)?),
+    }
+}
+
+stage_args! {
+    /// Triangulation and hole detection: [`detect::Params`].
+    #[command(next_help_heading = "Detection")]
+    pub struct DetectionArgs => detect::Params {
+        /// Triangulation domain: pixel, perspective, spherical or xy [default: pixel
+        /// for EXR and range_grid PLY, perspective for PLY points and meshes, xy for
+        /// LAS].
+        #[arg(long)]
+        projection: Option<String> => |p, v|
+            p.triangulate.projection = Some(v.parse().map_err(anyhow::Error::msg)?),
+
+        /// How the Delaunay triangulation is computed: `grid` (exact fast path: full
+        /// pixel cells split directly, spade only around missing pixels; the same
+        /// triangles) or `delaunay` (spade on all points) [default: grid for
+        /// organized views in the pixel projection, delaunay otherwise].
+        #[arg(long, value_name = "grid|delaunay")]
+        mesher: Option<String> => |p, v|
+            p.triangulate.mesher = Some(v.parse().map_err(anyhow::Error::msg)?),
+
+        /// Local spacing h(v) is the k-th shortest incident Delaunay edge [default: 2
+        /// for pixel grids, 3 for scattered PLY points (jittered samples), 6 for
+        /// LAS/LAZ (scan lines denser along the track than across)].
+        #[arg(long)]
+        k: Option<usize> => |p, v| p.long_edges.k = Some(v),
+
+        #[arg(long,
+              help = dflt("an edge longer than alpha * min(h(a), h(b)) in 2D spans a gap", defaults().detect.long_edges.alpha))]
+        alpha: Option<f64> => |p, v| p.long_edges.alpha = v,
+
+        #[arg(long, value_name = "FRACTION|off",
+              help = dflt_opt("a relative range difference above this marks a depth discontinuity", defaults().detect.long_edges.depth_jump))]
+        depth_jump: Option<String> => |p, v|
+            p.long_edges.depth_jump = number_or_off("depth-jump", &v)?,
+
+        #[arg(long,
+              help = dflt_opt("xy projection: an absolute height step above this marks a discontinuity", defaults().detect.long_edges.max_step))]
+        max_step: Option<f64> => |p, v| p.long_edges.max_step = Some(v),
+
+        #[arg(long,
+              help = dflt_opt("an edge longer than this in 3D is too long", defaults().detect.long_edges.max_edge))]
+        max_edge: Option<f64> => |p, v| p.long_edges.max_edge = Some(v),
+
+        #[arg(long,
+              help = dflt("regions whose contour has fewer points are noise, only counted", defaults().detect.holes.min_contour))]
+        min_contour: Option<usize> => |p, v| p.holes.min_contour = v,
+
+        /// Range meshes: `longest` takes the longest boundary loop of each connected
+        /// component as its border; `none` makes every loop a hole (complete models)
+        /// [default: longest].
+        #[arg(long, value_name = "longest|none")]
+        outer: Option<String> => |p, v| p.holes.outer = match v.as_str() {
+            "longest" => Outer::Longest,
+            "none" => Outer::None,
+            other => bail!("--outer takes longest or none, got '{other}'"),
+        },
+    }
+}
+
+stage_args! {
+    /// Contour characterization: [`characterize::Params`].
+    #[command(next_help_heading = "Characterization")]
+    pub struct CharacterizeArgs => characterize::Params {
+        #[arg(long, help = dflt("derivative window half-width: 2q+1 contour points", defaults().characterize.q))]
+        q: Option<usize> => |p, v| p.q = v,
+
+        #[arg(long, value_name = "uniform|gaussian",
+              help = dflt("weights of the derivative fit", "uniform"))]
+        weights: Option<String> => |p, v| p.weights = parse_flag("weights", &v)?,
+
+        #[arg(long,
+              help = dflt("Gaussian weight sigma, fraction of the window's half arc length", defaults().characterize.weight_sigma))]
+        weight_sigma: Option<f64> => |p, v| p.weight_sigma = v,
+
+        #[arg(long, value_name = "M",
+              help = dflt("history length m of the conditional entropy", defaults().characterize.history))]
+        history: Option<usize> => |p, v| p.history = v,
+
+        #[arg(long, value_name = "R",
+              help = dflt("bin width (binned) or tolerance (apen, sampen) r, in standard deviations", defaults().characterize.bin_width))]
+        bin_width: Option<f64> => |p, v| p.bin_width = v,
+
+        #[arg(long, value_name = "binned|apen|sampen",
+              help = dflt("conditional-entropy estimator", "binned"))]
+        estimator: Option<String> => |p, v| p.estimator = parse_flag("estimator", &v)?,
+
+        #[arg(long, value_name = "mean_std|median_mad|rank",
+              help = dflt("standardization before the estimator", "rank"))]
+        standardize: Option<String> => |p, v| p.standardize = parse_flag("standardize", &v)?,
+
+        #[arg(long, value_name = "FACTOR",
+              help = dflt("context radius, in median contour spacings", defaults().characterize.context_radius_factor))]
+        context_radius: Option<f64> => |p, v| p.context_radius_factor = v,
+
+        #[arg(long, value_name = "K",
+              help = dflt("neighbours of the per-point PCA (normals, curvature)", defaults().characterize.pca_neighbours))]
+        pca_neighbours: Option<usize> => |p, v| p.pca_neighbours = v,
+
+        #[arg(long,
+              help = dflt("region growing: variance limit of the PCA curvature in a cluster", defaults().characterize.beta))]
+        beta: Option<f64> => |p, v| p.beta = v,
+
+        #[arg(long, value_name = "FACTOR",
+              help = dflt("region growing radius, in median nearest-neighbour distances", defaults().characterize.growth_radius_factor))]
+        growth_radius: Option<f64> => |p, v| p.growth_radius_factor = v,
+
+        #[arg(long,
+              help = dflt("a cluster bending less than this (radians) is planar, without shape index", defaults().characterize.flatness_tolerance))]
+        flatness: Option<f64> => |p, v| p.flatness_tolerance = v,
+
+        #[arg(long,
+              help = dflt("clusters with fewer points are dropped", defaults().characterize.min_cluster_size))]
+        min_cluster: Option<usize> => |p, v| p.min_cluster_size = v,
+
+        #[arg(long,
+              help = dflt("contours with fewer points are unclassified (at least 2q+1 and m+2)", defaults().characterize.min_contour_points))]
+        min_points: Option<usize> => |p, v| p.min_contour_points = v,
+    }
+}
+
+stage_args! {
+    /// Irregularity and class: [`classify::Params`].
+    #[command(next_help_heading = "Classification")]
+    pub struct ClassifyArgs => classify::Params {
+        #[arg(long,
+              help = dflt("paper profile: artifact when the irregularity exceeds this (calibrated on the synth benchmark's training scenes; the paper's own is 3.1)", defaults().classify.threshold))]
+        threshold: Option<f64> => |p, v| p.threshold = v,
+
+        /// `model`: the logistic classifier over paper features and physical cues;
+        /// `paper`: the irregularity against --threshold [default: model].
+        #[arg(long, value_name = "model|paper")]
+        profile: Option<String> => |p, v| p.profile = parse_flag("profile", &v)?,
+
+        /// Model file for the model profile, as written by `lacuna train`
+        /// [default: the built-in model].
+        #[arg(long, value_name = "FILE")]
+        model: Option<PathBuf> => |p, v| {
+            p.model = Some(v.display().to_string());
+            p.loaded = None;
+        },
+    }
+}
+
+/// Every parameter of a run: `--config FILE`, then each stage's flags over it.
+#[derive(Args, Debug, Clone)]
+pub struct ParamArgs {
+    /// JSON config file (as written by `calibrate --write-config`); flags given
+    /// on the command line override it [default: the built-in defaults].
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Reading.
+    #[command(flatten)]
+    pub read: ReadArgs,
+    /// Detection.
+    #[command(flatten)]
+    pub detect: DetectionArgs,
+    /// Characterization.
+    #[command(flatten)]
+    pub characterize: CharacterizeArgs,
+    /// Classification.
+    #[command(flatten)]
+    pub classify: ClassifyArgs,
+}
+
+impl ParamArgs {
+    /// The config file (or the defaults) with the flags applied, the model
+    /// loaded, and every range checked.
+    pub fn config(&self) -> Result<Config> {
+        let mut c = match &self.config {
+            Some(p) => Config::from_file(p)?,
+            None => Config::default(),
+        };
+        self.read.apply(&mut c.read)?;
+        self.detect.apply(&mut c.detect)?;
+        self.characterize.apply(&mut c.characterize)?;
+        self.classify.apply(&mut c.classify)?;
+        c.classify.load_model()?;
+        c.validate()?;
+        Ok(c)
+    }
+}

@@ -1,0 +1,85 @@
+//! `lacuna train`: the hole classifier from labeled reports.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use lacuna::io::atomic::{Target, write_atomic};
+use lacuna::model::train::{self, TrainParams};
+
+use super::{dflt, stage_args};
+
+/// The arguments of `lacuna train`.
+#[derive(Args, Debug, Clone)]
+pub struct TrainArgs {
+    /// Training folders: `detect --report` JSON files and labels TSV files.
+    #[arg(long, required = true, num_args = 1.., value_name = "DIR")]
+    pub data: Vec<PathBuf>,
+
+    /// Held-out folders: each is scored with the trained model and reported
+    /// separately [default: none].
+    #[arg(long, num_args = 1.., value_name = "DIR")]
+    pub test: Vec<PathBuf>,
+
+    /// Model file to write (`-` for standard output) [default: no file].
+    #[arg(short, long, value_name = "FILE|-")]
+    pub output: Option<String>,
+
+    /// The fit's parameters.
+    #[command(flatten)]
+    pub params: TrainParamArgs,
+
+    /// Model inputs, comma-separated feature names [default: every feature but
+    /// the scene-unit perimeter and area].
+    #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
+    pub features: Vec<String>,
+}
+
+stage_args! {
+    /// The fit's parameters: [`TrainParams`].
+    pub struct TrainParamArgs => TrainParams {
+        #[arg(long, value_name = "LAMBDA",
+              help = dflt("L2 penalty on the standardized coefficients", TrainParams::default().l2))]
+        l2: Option<f64> => |p, v| p.l2 = v,
+
+        /// Provenance note recorded in the model [default: empty].
+        #[arg(long)]
+        note: Option<String> => |p, v| p.note = v,
+    }
+}
+
+/// Runs `lacuna train`: the report on stdout, the model to `--output`.
+pub fn train(a: &TrainArgs) -> Result<ExitCode> {
+    let set = train::load_dirs(&a.data)?;
+    let mut params = TrainParams::default();
+    a.params.apply(&mut params)?;
+    if !a.features.is_empty() {
+        params.features.clear();
+        for f in &a.features {
+            let Some(&name) = lacuna::model::FEATURE_NAMES.iter().find(|n| **n == f) else {
+                bail!(
+                    "unknown feature {f:?}; known: {}",
+                    lacuna::model::FEATURE_NAMES.join(", ")
+                );
+            };
+            params.features.push(name);
+        }
+    }
+    let data = a.data.iter().map(|d| d.display().to_string()).collect();
+    let mut model = train::train(&set.samples, &params, data)?;
+    model.training.unmatched = set.unmatched.len();
+    model.training.unscored = set.unscored.len();
+    let mut tests = Vec::new();
+    for d in &a.test {
+        tests.push((d.display().to_string(), train::load_dir(d)?.samples));
+    }
+    print!("{}", train::report(&model, &set.samples, &tests));
+    if let Some(out) = &a.output {
+        write_atomic(&Target::parse(out), model.to_json().as_bytes())?;
+        if out != "-" {
+            eprintln!("wrote {out}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
