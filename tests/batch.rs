@@ -1,9 +1,10 @@
 //! Batch runs through the real binary: folders, list files (also on standard
 //! input), shards, the final summary line and output naming.
 
-use std::io::Write;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+
+mod common;
+use common::{files_in as outputs, run_with_stdin};
 
 fn plane(n: usize, gap: f64) -> String {
     let mut pts = Vec::new();
@@ -23,23 +24,6 @@ fn plane(n: usize, gap: f64) -> String {
     )
 }
 
-fn run_with_stdin(args: &[&str], stdin: &str) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_lacuna"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
-    child.wait_with_output().unwrap()
-}
-
 fn make_batch(dir: &Path, n: usize) {
     for i in 0..n {
         std::fs::write(
@@ -49,15 +33,6 @@ fn make_batch(dir: &Path, n: usize) {
         .unwrap();
     }
     std::fs::write(dir.join("README.txt"), "not an input").unwrap();
-}
-
-fn outputs(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]
@@ -114,7 +89,7 @@ fn shards_split_a_list_from_standard_input_without_overlap() {
                 "-o",
                 out.to_str().unwrap(),
             ],
-            &format!("# five scans\n{list}"),
+            format!("# five scans\n{list}"),
         );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         all.extend(outputs(&out));

@@ -1,8 +1,6 @@
 //! The classifier (issue #5): physical cues on constructed scenes, the model file,
 //! the shipped model on the data samples, and a training run of the real binary.
 
-use std::process::{Command, Output, Stdio};
-
 use lacuna::config::Config;
 use lacuna::model::scenes::{Kind, Sensor, write_set};
 use lacuna::model::{FEATURE_NAMES, Model};
@@ -11,17 +9,8 @@ use lacuna::synth::fixtures::TwoPlanes;
 use lacuna::view::{InputKind, Intrinsics, RangeView, ViewBuilder};
 use serde_json::Value;
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lacuna"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .unwrap()
-}
-
-fn data(name: &str) -> String {
-    format!("{}/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::{data, run};
 
 /// A plate at depth 2 seen frontally with a round hole of `radius` pixels, and a
 /// wall at depth 4 behind it seen through the hole (an opening).

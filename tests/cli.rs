@@ -5,21 +5,11 @@
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
 
 use serde_json::Value;
 
-fn lacuna() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_lacuna"))
-}
-
-fn run(args: &[&str]) -> Output {
-    lacuna().args(args).output().expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{files_in, run, run_with_stdin, stderr, write};
 
 /// An ascii PLY of scattered points on the plane z = 2 (viewpoint at the origin),
 /// 60 x 60 points 1 cm apart, without those within `r` of (0.1, 0.05).
@@ -41,21 +31,6 @@ fn plane_with_gap(r: f64) -> String {
         let _ = writeln!(s, "{} {} {}", p[0], p[1], p[2]);
     }
     s
-}
-
-fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, bytes).unwrap();
-    p
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]
@@ -193,23 +168,7 @@ fn output_is_byte_identical_whatever_jobs_is() {
 #[test]
 fn reads_standard_input_and_writes_standard_output() {
     let ply = plane_with_gap(0.1);
-    let mut child = lacuna()
-        .args(["detect", "-", "-o", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    {
-        use std::io::Write;
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(ply.as_bytes())
-            .unwrap();
-    }
-    let o = child.wait_with_output().unwrap();
+    let o = run_with_stdin(&["detect", "-", "-o", "-"], &ply);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(o.stdout.starts_with(b"ply\n"));
 

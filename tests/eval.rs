@@ -2,7 +2,6 @@
 //! end-to-end run of the real binary (synth -> detect -> eval -> calibrate).
 
 use std::collections::BTreeMap;
-use std::process::Command;
 
 use lacuna::eval::{LabeledScene, evaluate, match_reports};
 use lacuna::synth::labels::{Labels, Region, SceneFileNames};
@@ -193,18 +192,8 @@ fn a_contour_bordering_no_region_matches_what_it_encloses() {
     assert_eq!(votes.get(&2), Some(&36));
 }
 
-fn run(args: &[&str]) -> std::process::Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_lacuna"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "lacuna {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+mod common;
+use common::run_ok as run;
 
 #[test]
 fn synth_detect_eval_calibrate_end_to_end() {

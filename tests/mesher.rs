@@ -4,22 +4,11 @@
 //! to byte-identical reports and annotated PLY files.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
 use serde_json::Value;
 
-fn run(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_lacuna"))
-        .args(args)
-        .output()
-        .expect("run lacuna");
-    assert!(
-        out.status.success(),
-        "lacuna {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+mod common;
+use common::run_ok as run;
 
 /// Runs `detect` with `mesher` on `inputs`; returns the report's views (one JSON
 /// line per input) and the bytes of every annotated PLY written.
@@ -126,10 +115,7 @@ fn the_grid_mesher_refuses_scattered_points_with_one_line() {
     let scenes = tmp.path().join("s");
     run(&["synth", "--out", scenes.to_str().unwrap(), "--count", "1"]);
     let ply = scenes.join("scene-00000.ply");
-    let out = Command::new(env!("CARGO_BIN_EXE_lacuna"))
-        .args(["detect", "--mesher", "grid", ply.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = common::run(&["detect", "--mesher", "grid", ply.to_str().unwrap()]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(

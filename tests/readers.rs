@@ -34,27 +34,12 @@ fn err_line(bytes: &[u8]) -> String {
     line
 }
 
+mod common;
+
 /// Runs the ignored test `name` of this binary in a child process whose address
 /// space is limited to 1 GiB, so that a hostile allocation aborts it.
 fn run_memory_limited(name: &str) {
-    let exe = std::env::current_exe().expect("test binary");
-    let out = std::process::Command::new("sh")
-        .arg("-c")
-        .arg("ulimit -v 1048576 && exec \"$0\" --exact \"$1\" --ignored --test-threads=1")
-        .arg(exe)
-        .arg(name)
-        .output()
-        .expect("spawn child");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "child {name} failed: {text} {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        text.contains("1 passed"),
-        "child {name} did not run: {text}"
-    );
+    common::run_ignored_test(name, None, Some(1 << 20));
 }
 
 /// Points of the scattered fixtures: the 4th is an invalid return at the origin.
@@ -421,27 +406,11 @@ fn fewer_than_three_valid_points_is_an_error() {
 
 #[test]
 fn ply_from_standard_input() {
-    let exe = std::env::current_exe().unwrap();
-    let mut child = std::process::Command::new(exe)
-        .args([
-            "--exact",
-            "child_reads_stdin",
-            "--ignored",
-            "--test-threads=1",
-        ])
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(&binary_points_ply(true, false))
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success() && text.contains("1 passed"), "{text}");
+    common::run_ignored_test(
+        "child_reads_stdin",
+        Some(&binary_points_ply(true, false)),
+        None,
+    );
 }
 
 /// Run by [`ply_from_standard_input`] with a PLY on standard input.

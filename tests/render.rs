@@ -3,7 +3,6 @@
 //! `calibrate --plot` SVG (well-formed XML, one mark per labelled hole).
 
 use std::path::Path;
-use std::process::{Command, Output};
 
 use lacuna::classify::Class;
 use lacuna::config::Config;
@@ -13,16 +12,8 @@ use lacuna::render::{BLACK, class_colour};
 use lacuna::stages::process_view;
 use lacuna::synth::fixtures::{Gap, PlaneGrid, plane_grid};
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lacuna"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn data(name: &str) -> String {
-    format!("{}/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::{data, files_in, run};
 
 /// Width and height from the PNG header, after checking the whole image decodes.
 fn png_size(path: &Path) -> (u32, u32) {
@@ -33,15 +24,6 @@ fn png_size(path: &Path) -> (u32, u32) {
     let mut buf = vec![0; reader.output_buffer_size().expect("a size")];
     let info = reader.next_frame(&mut buf).expect("the image decodes");
     (info.width, info.height)
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
 }
 
 #[test]
