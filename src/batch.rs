@@ -77,6 +77,16 @@ pub enum BatchError {
         /// What is wrong.
         message: String,
     },
+    /// A folder given as an input holds no file of a supported format.
+    #[error("{path}: the folder holds no input file ({found}; inputs end in {expected})")]
+    NoInputInFolder {
+        /// The folder.
+        path: String,
+        /// What it holds instead (`it is empty`, `3 other files`).
+        found: String,
+        /// The supported endings.
+        expected: String,
+    },
     /// Standard input named twice (`-` as an input and as the list, or twice).
     #[error("standard input (-) can be used once: as one input or as the list")]
     StdinTwice,
@@ -107,11 +117,29 @@ fn expand_one(arg: &str, out: &mut Vec<Input>) -> Result<(), BatchError> {
             source,
         };
         let mut files: Vec<PathBuf> = Vec::new();
+        let mut others = 0usize;
         for entry in std::fs::read_dir(path).map_err(io_err)? {
             let p = entry.map_err(io_err)?.path();
             if p.is_file() && wanted(&p) {
                 files.push(p);
+            } else {
+                others += 1;
             }
+        }
+        if files.is_empty() {
+            return Err(BatchError::NoInputInFolder {
+                path: arg.to_string(),
+                found: match others {
+                    0 => "it is empty".to_string(),
+                    1 => "1 other entry".to_string(),
+                    n => format!("{n} other entries"),
+                },
+                expected: EXTENSIONS
+                    .iter()
+                    .map(|e| format!(".{e}"))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            });
         }
         files.sort();
         out.extend(files.into_iter().map(Input::Path));

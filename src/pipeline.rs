@@ -97,6 +97,37 @@ pub struct RunSummary {
     pub by_class: [usize; 3],
 }
 
+impl RunSummary {
+    /// The last line of a batch, `seconds` its wall time:
+    /// `3 files (0 failed), 3 views, 4 holes: 2 artifacts, 2 openings, 0 unclassified, 1.2 s`.
+    ///
+    /// ```
+    /// let s = lacuna::pipeline::RunSummary { files: 1, failed: 0, views: 2, holes: 1, by_class: [0, 1, 0] };
+    /// assert_eq!(s.line(0.04), "1 file (0 failed), 2 views, 1 hole: 0 artifacts, 1 opening, 0 unclassified, 0.0 s");
+    /// ```
+    pub fn line(&self, seconds: f64) -> String {
+        format!(
+            "{} ({} failed), {}, {}: {}, {}, {} unclassified, {seconds:.1} s",
+            counted(self.files, "file"),
+            self.failed,
+            counted(self.views, "view"),
+            counted(self.holes, "hole"),
+            counted(self.by_class[0], "artifact"),
+            counted(self.by_class[1], "opening"),
+            self.by_class[2],
+        )
+    }
+}
+
+/// `1 hole`, `2 holes`, `0 holes`.
+fn counted(n: usize, singular: &str) -> String {
+    if n == 1 {
+        format!("1 {singular}")
+    } else {
+        format!("{n} {singular}s")
+    }
+}
+
 /// What the pipeline tells its caller while it runs, in input order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Event<'a> {
@@ -396,15 +427,15 @@ pub fn summary_line(input: &str, o: &ViewOutcome) -> String {
     let islands: usize = o.holes.iter().map(|h| h.hole.islands.len()).sum();
     let t = &o.timings;
     format!(
-        "{input}{name}: {} points, {} triangles, {} holes ({} artifact, {} opening, {} unclassified), {} borders, {} islands, {:.2} s",
-        o.view.points.len(),
-        o.mesh.triangles,
-        o.holes.len(),
-        classes[0],
-        classes[1],
+        "{input}{name}: {}, {}, {} ({}, {}, {} unclassified), {}, {}, {:.2} s",
+        counted(o.view.points.len(), "point"),
+        counted(o.mesh.triangles, "triangle"),
+        counted(o.holes.len(), "hole"),
+        counted(classes[0], "artifact"),
+        counted(classes[1], "opening"),
         classes[2],
-        o.detection.borders.len(),
-        islands,
+        counted(o.detection.borders.len(), "border"),
+        counted(islands, "island"),
         t.read + t.triangulate + t.detect + t.characterize
     )
 }

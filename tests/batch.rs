@@ -110,8 +110,19 @@ fn shards_split_a_list_from_standard_input_without_overlap() {
 fn bad_batch_arguments_are_refused_before_anything_runs() {
     let dir = tempfile::tempdir().unwrap();
     let pattern = format!("{}/*.ply", dir.path().display());
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let notes = dir.path().join("notes");
+    std::fs::create_dir(&notes).unwrap();
+    std::fs::write(notes.join("README.txt"), "not an input").unwrap();
+    let (empty, notes) = (empty.to_str().unwrap(), notes.to_str().unwrap());
+    let empty_msg =
+        format!("{empty}: the folder holds no input file (it is empty; inputs end in .ply");
+    let notes_msg = format!("{notes}: the folder holds no input file (1 other entry;");
     for (args, expect) in [
         (vec!["detect"], "no input"),
+        (vec!["detect", empty], empty_msg.as_str()),
+        (vec!["detect", notes, "x.ply"], notes_msg.as_str()),
         (vec!["detect", pattern.as_str()], "matches no file"),
         (vec!["detect", "x.ply", "--shard", "3/2"], "--shard"),
         (vec!["detect", "-", "--list", "-"], "standard input"),

@@ -102,8 +102,12 @@ fn detects_the_gap_and_writes_ply_and_report() {
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     assert_eq!(err.lines().count(), 1, "one summary line per view: {err}");
+    // Singular and plural as English has them: "1 hole (1 artifact, 0 openings, ...".
     assert!(
-        err.contains("plane.ply") && err.contains("1 holes") && err.contains("1 borders"),
+        err.contains("plane.ply: ")
+            && err.contains(
+                " triangles, 1 hole (1 artifact, 0 openings, 0 unclassified), 1 border, 0 islands, "
+            ),
         "{err}"
     );
     let v: Value = serde_json::from_slice(&std::fs::read(&rep).unwrap()).unwrap();

@@ -152,17 +152,7 @@ pub fn detect(a: &DetectArgs) -> Result<ExitCode> {
         b.finish_and_clear();
     }
     if total > 1 {
-        eprintln!(
-            "{} files ({} failed), {} views, {} holes: {} artifact, {} opening, {} unclassified, {:.1} s",
-            summary.files,
-            summary.failed,
-            summary.views,
-            summary.holes,
-            summary.by_class[0],
-            summary.by_class[1],
-            summary.by_class[2],
-            started.elapsed().as_secs_f64()
-        );
+        eprintln!("{}", summary.line(started.elapsed().as_secs_f64()));
     }
     Ok(if summary.failed > 0 {
         ExitCode::from(1)
