@@ -771,10 +771,10 @@ pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunE
             // Emit every finished input in order.
             while files.get(&next).is_some_and(FileSlot::done) {
                 let slot = files.remove(&next).unwrap_or_default();
-                if report_error.is_none() {
-                    if let Err(e) = finish_file(job, next, slot, &mut sink) {
-                        report_error = Some(e);
-                    }
+                if report_error.is_none()
+                    && let Err(e) = finish_file(job, next, slot, &mut sink)
+                {
+                    report_error = Some(e);
                 }
                 next += 1;
                 (sink.log)(Event::InputDone {
@@ -790,10 +790,10 @@ pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunE
     let summary = sink.summary.clone();
     // A single input that failed leaves no report behind.
     let keep = !(job.inputs.len() == 1 && summary.failed == 1);
-    if let Some(r) = sink.report.take() {
-        if keep {
-            r.finish()?;
-        }
+    if let Some(r) = sink.report.take()
+        && keep
+    {
+        r.finish()?;
     }
     Ok(summary)
 }

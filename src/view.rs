@@ -343,10 +343,8 @@ impl ViewBuilder {
     /// kept.
     pub fn push_pixel(&mut self, p: P3, u: u32, v: u32) -> bool {
         let ok = self.push(p);
-        if ok {
-            if let Some(px) = &mut self.pixels {
-                px.push([u, v]);
-            }
+        if ok && let Some(px) = &mut self.pixels {
+            px.push([u, v]);
         }
         ok
     }

@@ -433,10 +433,10 @@ pub fn compute(g: &HoleGeometry<'_>, domain: &Domain, params: &Params) -> Cues {
     }
     let rim_median = median(&mut rim);
     let mut island = g.island_ranges.to_vec();
-    if let (Some(rm), Some(im)) = (rim_median, median(&mut island)) {
-        if rm.abs() > 0.0 {
-            c.island_range_diff = finite((im - rm) / rm.abs());
-        }
+    if let (Some(rm), Some(im)) = (rim_median, median(&mut island))
+        && rm.abs() > 0.0
+    {
+        c.island_range_diff = finite((im - rm) / rm.abs());
     }
     c.planarity = context::pca(g.contour, g.viewpoint).and_then(|p| finite(p.curvature));
 

@@ -180,20 +180,21 @@ fn rcond3(a: &Matrix3<f64>) -> f64 {
 /// Solves the cubic fit, falling back to quadratic, linear, then zero.
 fn solve_nested(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
     let mut out = Matrix3::zeros();
-    if rcond3(a) > SINGULAR_RCOND {
-        if let Some(ch) = a.cholesky() {
-            return ch.solve(b);
-        }
+    if rcond3(a) > SINGULAR_RCOND
+        && let Some(ch) = a.cholesky()
+    {
+        return ch.solve(b);
     }
     let a2: Matrix2<f64> = a.fixed_view::<2, 2>(0, 0).into_owned();
     let b2 = b.fixed_view::<2, 3>(0, 0).into_owned();
     let e = SymmetricEigen::new(a2).eigenvalues;
     let (lo, hi) = (e.min().abs(), e.max().abs());
-    if hi > 0.0 && lo / hi > SINGULAR_RCOND {
-        if let Some(ch) = a2.cholesky() {
-            out.fixed_view_mut::<2, 3>(0, 0).copy_from(&ch.solve(&b2));
-            return out;
-        }
+    if hi > 0.0
+        && lo / hi > SINGULAR_RCOND
+        && let Some(ch) = a2.cholesky()
+    {
+        out.fixed_view_mut::<2, 3>(0, 0).copy_from(&ch.solve(&b2));
+        return out;
     }
     let a1 = Matrix1::new(a[(0, 0)]);
     if a1[(0, 0)] > 0.0 {

@@ -308,17 +308,17 @@ impl Surface {
             return self.tree.as_ref().map_or_else(Vec::new, |t| query(t, None));
         };
         let margin = n.boxes.margin(&p);
-        if margin >= 0.0 {
-            if let Some(tree) = &self.tree {
-                let found = query(tree, Some(&n.map));
-                // Exact when the k-th lies within the margin: all left out are farther.
-                if found.len() == k.get()
-                    && found
-                        .last()
-                        .is_some_and(|f| f.distance_sq <= margin * margin)
-                {
-                    return found;
-                }
+        if margin >= 0.0
+            && let Some(tree) = &self.tree
+        {
+            let found = query(tree, Some(&n.map));
+            // Exact when the k-th lies within the margin: all left out are farther.
+            if found.len() == k.get()
+                && found
+                    .last()
+                    .is_some_and(|f| f.distance_sq <= margin * margin)
+            {
+                return found;
             }
         }
         self.full_tree(n).map_or_else(Vec::new, |t| query(t, None))

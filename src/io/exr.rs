@@ -204,10 +204,10 @@ fn choose(headers: &[Header], params: &ReadParams) -> Result<Choice, String> {
         if let (Some(_), Some((layer, channel))) = (&params.channel, name.rsplit_once('.')) {
             for &part in &flat {
                 let h = &headers[part];
-                if part_name(h).as_deref() == Some(layer) {
-                    if let Some(channel) = channel_index(h, channel) {
-                        return Ok(Choice { part, channel });
-                    }
+                if part_name(h).as_deref() == Some(layer)
+                    && let Some(channel) = channel_index(h, channel)
+                {
+                    return Ok(Choice { part, channel });
                 }
             }
         }

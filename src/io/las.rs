@@ -102,13 +102,13 @@ fn check_laz_chunk_table(bytes: &[u8]) -> Result<(), String> {
     let Some(table) = usize::try_from(table).ok() else {
         return Ok(()); // -1: no table written; laz finds it at the end
     };
-    if let Some(chunks) = le_u32(bytes, table.saturating_add(4)) {
-        if chunks as usize > bytes.len() {
-            return Err(format!(
-                "LAZ chunk table announces {chunks} chunks but the file holds {} bytes",
-                bytes.len()
-            ));
-        }
+    if let Some(chunks) = le_u32(bytes, table.saturating_add(4))
+        && chunks as usize > bytes.len()
+    {
+        return Err(format!(
+            "LAZ chunk table announces {chunks} chunks but the file holds {} bytes",
+            bytes.len()
+        ));
     }
     Ok(())
 }

@@ -159,11 +159,11 @@ impl Canvas {
                 }
                 let k = (w0 * key[0] + w1 * key[1] + w2 * key[2]) as f32;
                 let i = y as usize * self.width as usize + x as usize;
-                if let Some(d) = depth.get_mut(i) {
-                    if k < *d {
-                        *d = k;
-                        self.put(x, y, c);
-                    }
+                if let Some(d) = depth.get_mut(i)
+                    && k < *d
+                {
+                    *d = k;
+                    self.put(x, y, c);
                 }
             }
         }
