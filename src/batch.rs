@@ -6,8 +6,10 @@
 //! Rules, applied to each argument and to each line of a list file:
 //! * `-` is standard input (a PLY stream);
 //! * an existing folder stands for the files directly inside it whose extension is
-//!   `ply`, `exr`, `las` or `laz` (any case), sorted by name; folders are not
-//!   descended into;
+//!   `ply`, `exr`, `las`, `laz` or `png` (any case), sorted by name; folders are
+//!   not descended into. A `png` is taken only when its header says 16-bit
+//!   grayscale, so the colour frames that datasets keep beside their depth
+//!   frames are skipped (a colour PNG named explicitly is still an error);
 //! * an argument with `*`, `?` or `[` that is not an existing path is a glob
 //!   pattern, expanded in sorted order; a pattern that matches nothing is an error;
 //! * anything else is a file path (a missing file fails when it is read).
@@ -24,7 +26,7 @@ use thiserror::Error;
 use crate::io::Input;
 
 /// File extensions a folder is searched for.
-pub const EXTENSIONS: [&str; 4] = ["ply", "exr", "las", "laz"];
+pub const EXTENSIONS: [&str; 5] = ["ply", "exr", "las", "laz", "png"];
 
 /// One part of a batch split `count` ways: the inputs at positions `i` with
 /// `i % count == index - 1`.
@@ -100,9 +102,24 @@ fn has_glob_chars(s: &str) -> bool {
 }
 
 fn wanted(p: &Path) -> bool {
-    p.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| EXTENSIONS.iter().any(|x| x.eq_ignore_ascii_case(e)))
+    let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if ext.eq_ignore_ascii_case("png") {
+        return png_holds_depth(p);
+    }
+    EXTENSIONS.iter().any(|x| x.eq_ignore_ascii_case(ext))
+}
+
+/// Whether the PNG header of `p` says 16-bit grayscale (a depth image); files
+/// that are not PNG at all are kept, for the reader to name the problem.
+fn png_holds_depth(p: &Path) -> bool {
+    let mut head = [0u8; 26];
+    let read =
+        std::fs::File::open(p).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head));
+    if read.is_err() || !head.starts_with(&crate::io::png::MAGIC) || &head[12..16] != b"IHDR" {
+        return true;
+    }
+    // IHDR data: width (4), height (4), bit depth, colour type
+    head[24] == 16 && head[25] == 0
 }
 
 fn expand_one(arg: &str, out: &mut Vec<Input>) -> Result<(), BatchError> {
@@ -240,6 +257,16 @@ mod tests {
         for name in ["b.ply", "a.PLY", "c.exr", "notes.txt", "d.laz"] {
             std::fs::write(dir.path().join(name), b"x").unwrap();
         }
+        // a depth PNG is taken, a colour PNG beside it is not
+        let png = |color: u8, bits: u8| {
+            let mut b = crate::io::png::MAGIC.to_vec();
+            b.extend_from_slice(&[0, 0, 0, 13]);
+            b.extend_from_slice(b"IHDR");
+            b.extend_from_slice(&[0, 0, 0, 4, 0, 0, 0, 4, bits, color, 0, 0, 0]);
+            b
+        };
+        std::fs::write(dir.path().join("f.depth.png"), png(0, 16)).unwrap();
+        std::fs::write(dir.path().join("f.color.png"), png(2, 8)).unwrap();
         std::fs::create_dir(dir.path().join("sub")).unwrap();
         std::fs::write(dir.path().join("sub/e.ply"), b"x").unwrap();
         let d = dir.path().to_str().unwrap().to_string();
@@ -253,7 +280,7 @@ mod tests {
         };
         assert_eq!(
             names(expand(std::slice::from_ref(&d), &[], None).unwrap()),
-            ["a.PLY", "b.ply", "c.exr", "d.laz"]
+            ["a.PLY", "b.ply", "c.exr", "d.laz", "f.depth.png"]
         );
         let pattern = format!("{d}/*.ply");
         assert_eq!(names(expand(&[pattern], &[], None).unwrap()), ["b.ply"]);

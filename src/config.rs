@@ -115,6 +115,23 @@ impl Config {
         if let Some(m) = r.max_depth {
             check(m > 0.0, "read.max_depth", m, "must be positive")?;
         }
+        if let Some(s) = r.depth_scale {
+            check(
+                s.is_finite() && s > 0.0,
+                "read.depth_scale",
+                s,
+                "must be a positive number (metres = value / scale)",
+            )?;
+            check(
+                r.sensor != Some(io::depth::Sensor::NyuRaw),
+                "read.depth_scale",
+                s,
+                "cannot be combined with sensor nyu-raw (its values are disparities)",
+            )?;
+        }
+        for &v in &r.invalid {
+            check(v.is_finite(), "read.invalid", v, "must be finite")?;
+        }
         if let Some(vp) = r.viewpoint {
             check(
                 vp.iter().all(|c| c.is_finite()),

@@ -24,6 +24,8 @@ pub type P3 = [f64; 3];
 pub enum InputKind {
     /// EXR depth map (organized, pinhole intrinsics).
     Exr,
+    /// 16-bit PNG depth image (organized, pinhole intrinsics).
+    Png,
     /// PLY with a Stanford `range_grid` element (organized).
     PlyGrid,
     /// PLY vertices only (scattered range points).
@@ -38,7 +40,7 @@ impl InputKind {
     /// The triangulation domain used when `--projection` is not given.
     pub fn default_projection(self) -> Projection {
         match self {
-            InputKind::Exr | InputKind::PlyGrid => Projection::Pixel,
+            InputKind::Exr | InputKind::Png | InputKind::PlyGrid => Projection::Pixel,
             InputKind::PlyPoints | InputKind::PlyMesh => Projection::Perspective,
             InputKind::Las => Projection::Xy,
         }
@@ -151,7 +153,7 @@ pub struct RangeView {
     pub viewpoint: P3,
     /// Whether `viewpoint` is known (false: assumed, e.g. Stanford range grids).
     pub viewpoint_known: bool,
-    /// Pinhole intrinsics, when the input has them (EXR).
+    /// Pinhole intrinsics, when the input has them (depth images).
     pub intrinsics: Option<Intrinsics>,
     /// Invalid returns dropped by the reader (non-finite, at the viewpoint,
     /// invalid depth).

@@ -8,8 +8,10 @@
 //! * Part: `params.part` (name or index), else the first part holding the channel.
 //! * Pixel `(u, v)` = column and row in the data window (row 0 = its first
 //!   scanline), whatever the window's origin. Half, float and uint samples.
-//! * Depth: planar (default) or radial through [`Intrinsics`]; invalid (counted,
-//!   not kept): non-finite, `<= 0`, or above `params.max_depth`.
+//! * Depth: planar (default) or radial through the view's intrinsics; metres =
+//!   value / `depth_scale` (default 1); invalid (counted, not kept): non-finite,
+//!   `<= 0`, a value listed in `invalid`, or above `params.max_depth`
+//!   ([`super::depth::DepthDecoding`]).
 //! * Hostile data windows: the uncompressed size of every part must stay within
 //!   [`MAX_EXPANSION`] x file size + 1 MiB before anything is decoded.
 
@@ -21,8 +23,9 @@ use ::exr::meta::attribute::SampleType;
 use ::exr::meta::header::Header;
 use ::exr::prelude::f16;
 
+use super::depth::{DepthDecoding, check_camera_size, view_intrinsics};
 use super::{DepthKind, ReadError, ReadParams, one_line};
-use crate::view::{InputKind, Intrinsics, RangeView, ViewBuilder};
+use crate::view::{InputKind, RangeView, ViewBuilder};
 
 /// The default depth channels, in order of preference.
 pub const DEFAULT_CHANNELS: [&str; 4] = ["Z", "depth", "Y", "R"];
@@ -70,19 +73,20 @@ pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<Rang
     };
     let depth = decode(reader, choice, w, h)
         .map_err(|e| err(format!("bad pixel data: {}", one_line(e))))?;
-    let k = intrinsics(width, height, params);
+    let params = &params.with_intrinsics_loaded(name)?;
+    check_camera_size(name, width, height, params)?;
+    let k = view_intrinsics(width, height, params);
     let mut b = ViewBuilder::new_grid(InputKind::Exr, [0.0; 3], width, height);
     b.intrinsics(k);
-    let max = params.max_depth.unwrap_or(f64::INFINITY);
-    let valid = |d: f64| d.is_finite() && d > 0.0 && d <= max;
-    b.reserve(depth.iter().filter(|&&d| valid(d)).count());
+    let decoding = DepthDecoding::new(params, false);
+    let depth: Vec<Option<f64>> = depth.into_iter().map(|d| decoding.metres(d)).collect();
+    b.reserve(depth.iter().filter(|d| d.is_some()).count());
     for v in 0..height {
         for u in 0..width {
-            let d = depth[v as usize * w + u as usize];
-            if !valid(d) {
+            let Some(d) = depth[v as usize * w + u as usize] else {
                 b.count_invalid();
                 continue;
-            }
+            };
             let p = match params.depth {
                 DepthKind::Planar => k.unproject_planar(f64::from(u), f64::from(v), d),
                 DepthKind::Radial => k.unproject_radial(f64::from(u), f64::from(v), d),
@@ -94,17 +98,6 @@ pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<Rang
         path: name.to_string(),
         source,
     })
-}
-
-/// `fx fy cx cy` from the parameters, the rest from [`Intrinsics::from_hfov`].
-fn intrinsics(width: u32, height: u32, params: &ReadParams) -> Intrinsics {
-    let d = Intrinsics::from_hfov(width, height, params.hfov);
-    Intrinsics {
-        fx: params.fx.unwrap_or(d.fx),
-        fy: params.fy.unwrap_or(d.fy),
-        cx: params.cx.unwrap_or(d.cx),
-        cy: params.cy.unwrap_or(d.cy),
-    }
 }
 
 /// Bounds the uncompressed size of all parts by the file size.
@@ -277,6 +270,7 @@ fn decode(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::view::Intrinsics;
     use ::exr::meta::attribute::ChannelDescription;
     use ::exr::prelude::SmallVec;
 
@@ -328,7 +322,7 @@ mod tests {
             cx: Some(1.0),
             ..ReadParams::default()
         };
-        let k = intrinsics(640, 480, &p);
+        let k = view_intrinsics(640, 480, &p);
         let d = Intrinsics::from_hfov(640, 480, 60.0);
         assert_eq!(
             k,

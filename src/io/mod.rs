@@ -1,15 +1,17 @@
 //! The edge of the world: raw formats in and out.
 //!
-//! Readers turn PLY, EXR and LAS/LAZ files into validated [`RangeView`]s; writers
+//! Readers turn PLY, EXR, depth images (16-bit PNG) and LAS/LAZ files into
+//! validated [`RangeView`]s; writers
 //! turn results into the annotated PLY and the JSON report. Nothing outside this
 //! module sees a raw file type.
 //!
 //! The format of an input is told by its first bytes, never by its name:
 //! `ply\n` (or `ply\r\n`) is PLY, `76 2f 31 01` is OpenEXR,
-//! `LASF` is LAS or LAZ. Every reader works on the whole input held in
+//! `89 50 4e 47 0d 0a 1a 0a` is PNG, `LASF` is LAS or LAZ. Every reader works on the whole input held in
 //! memory, so a file and standard input are parsed the same way. See
 //! `docs/INPUTS.md` for the formats, parameters and bad-input rules.
 
+use std::borrow::Cow;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
@@ -19,9 +21,12 @@ use crate::view::{P3, RangeView, ViewError};
 
 pub mod annotated_ply;
 pub mod atomic;
+pub mod depth;
 mod exr;
+pub mod intrinsics;
 mod las;
 mod ply;
+pub mod png;
 pub mod report;
 
 /// Where a reader takes its bytes from.
@@ -89,6 +94,21 @@ pub struct ReadParams {
     pub split_by: SplitBy,
     /// Sensor position for point inputs (default: the origin).
     pub viewpoint: Option<P3>,
+    /// Depth images: metres = value / `depth_scale` (default: the sensor
+    /// preset's, else 1000 for integer images and 1 for float images).
+    pub depth_scale: Option<f64>,
+    /// Depth images: a sensor convention preset (default: none).
+    pub sensor: Option<depth::Sensor>,
+    /// Depth images: raw values meaning "no reading", besides 0 and non-finite
+    /// values (default: none; e.g. 65535).
+    pub invalid: Vec<f64>,
+    /// Intrinsics file (Open3D JSON, ROS camera_info YAML, COLMAP cameras.txt,
+    /// 3x3 text matrix); `fx fy cx cy` given explicitly override it (default: none).
+    pub intrinsics: Option<String>,
+    /// The parsed `intrinsics` file ([`ReadParams::load_intrinsics`]); not part
+    /// of the serialized parameters.
+    #[serde(skip)]
+    pub loaded_intrinsics: Option<intrinsics::CameraFile>,
 }
 
 impl Default for ReadParams {
@@ -105,7 +125,40 @@ impl Default for ReadParams {
             cy: None,
             split_by: SplitBy::None,
             viewpoint: None,
+            depth_scale: None,
+            sensor: None,
+            invalid: Vec::new(),
+            intrinsics: None,
+            loaded_intrinsics: None,
         }
+    }
+}
+
+impl ReadParams {
+    /// Reads and parses the `intrinsics` file, once (a later call with the file
+    /// already loaded does nothing).
+    pub fn load_intrinsics(&mut self) -> Result<(), intrinsics::IntrinsicsError> {
+        if let (Some(path), None) = (&self.intrinsics, &self.loaded_intrinsics) {
+            self.loaded_intrinsics = Some(intrinsics::read_file(std::path::Path::new(path))?);
+        }
+        Ok(())
+    }
+
+    /// These parameters with the intrinsics file loaded (a copy only when it
+    /// still had to be read); errors name the input `name`.
+    pub(crate) fn with_intrinsics_loaded(
+        &self,
+        name: &str,
+    ) -> Result<Cow<'_, ReadParams>, ReadError> {
+        if self.intrinsics.is_none() || self.loaded_intrinsics.is_some() {
+            return Ok(Cow::Borrowed(self));
+        }
+        let mut p = self.clone();
+        p.load_intrinsics().map_err(|e| ReadError::Intrinsics {
+            path: name.to_string(),
+            message: e.to_string(),
+        })?;
+        Ok(Cow::Owned(p))
     }
 }
 
@@ -121,11 +174,39 @@ pub enum ReadError {
         /// The underlying error.
         source: std::io::Error,
     },
-    /// Not a PLY, EXR or LAS/LAZ file.
-    #[error("{path}: unknown format (expected PLY, EXR or LAS/LAZ)")]
+    /// Not a format lacuna reads or knows.
+    #[error("{path}: unknown format (expected PLY, EXR, 16-bit PNG or LAS/LAZ)")]
     UnknownFormat {
         /// The input.
         path: String,
+    },
+    /// A format lacuna recognises but does not read; the message says what to do.
+    #[error("{path}: {format} is not read by lacuna: {advice}")]
+    Unsupported {
+        /// The input.
+        path: String,
+        /// The format recognised.
+        format: &'static str,
+        /// What to do instead (one line).
+        advice: &'static str,
+    },
+    /// A malformed, hostile or unsuitable depth image (PNG, ...).
+    #[error("{path}: {format}: {message}")]
+    Image {
+        /// The input.
+        path: String,
+        /// The image format.
+        format: &'static str,
+        /// What is wrong (one line).
+        message: String,
+    },
+    /// The intrinsics file cannot be used for this input.
+    #[error("{path}: {message}")]
+    Intrinsics {
+        /// The input.
+        path: String,
+        /// What is wrong (one line, naming the intrinsics file).
+        message: String,
     },
     /// A malformed or hostile PLY file.
     #[error("{path}: PLY: {}{message}", ply_location(.element, .index, .message))]
@@ -195,9 +276,17 @@ pub fn read_views_from_bytes(
     match detect_format(&bytes) {
         Some(Format::Ply) => ply::read(name, &bytes, params).map(|v| vec![v]),
         Some(Format::Exr) => exr::read(name, &bytes, params).map(|v| vec![v]),
+        Some(Format::Png) => png::read(name, &bytes, params).map(|v| vec![v]),
         Some(Format::Las) => las::read(name, bytes, params),
-        None => Err(ReadError::UnknownFormat {
-            path: name.to_string(),
+        None => Err(match unsupported(&bytes) {
+            Some((format, advice)) => ReadError::Unsupported {
+                path: name.to_string(),
+                format,
+                advice,
+            },
+            None => ReadError::UnknownFormat {
+                path: name.to_string(),
+            },
         }),
     }
 }
@@ -209,6 +298,8 @@ pub enum Format {
     Ply,
     /// Starts with the OpenEXR magic number `76 2f 31 01`.
     Exr,
+    /// Starts with the PNG signature `89 50 4e 47 0d 0a 1a 0a`.
+    Png,
     /// Starts with `LASF` (LAS or LAZ).
     Las,
 }
@@ -221,6 +312,7 @@ pub enum Format {
 /// assert_eq!(detect_format(b"ply\nformat ascii 1.0\n"), Some(Format::Ply));
 /// assert_eq!(detect_format(b"LASF...."), Some(Format::Las));
 /// assert_eq!(detect_format(b"\x76\x2f\x31\x01...."), Some(Format::Exr));
+/// assert_eq!(detect_format(b"\x89PNG\r\n\x1a\n...."), Some(Format::Png));
 /// assert_eq!(detect_format(b"plyx"), None);
 /// ```
 pub fn detect_format(bytes: &[u8]) -> Option<Format> {
@@ -228,11 +320,94 @@ pub fn detect_format(bytes: &[u8]) -> Option<Format> {
         Some(Format::Ply)
     } else if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
         Some(Format::Exr)
+    } else if bytes.starts_with(&png::MAGIC) {
+        Some(Format::Png)
     } else if bytes.starts_with(b"LASF") {
         Some(Format::Las)
     } else {
         None
     }
+}
+
+/// Formats recognised by their first bytes (or, for text formats, their first
+/// meaningful line) that lacuna does not read, with what to do instead.
+fn unsupported(bytes: &[u8]) -> Option<(&'static str, &'static str)> {
+    let magic: [(&[u8], &'static str, &'static str); 9] = [
+        (
+            b"\xff\xd8\xff",
+            "JPEG",
+            "JPEG is 8-bit and lossy, so it cannot hold depth; give the 16-bit PNG (or TIFF, PGM, .npy, EXR) depth frames, not the colour images",
+        ),
+        (
+            b"GIF8",
+            "GIF",
+            "GIF is 8-bit, so it cannot hold depth; give 16-bit PNG, TIFF, PGM, .npy or EXR depth images",
+        ),
+        (
+            b"BM",
+            "BMP",
+            "BMP is 8-bit colour, so it cannot hold depth; give 16-bit PNG, TIFF, PGM, .npy or EXR depth images",
+        ),
+        (
+            b"\x89HDF\r\n\x1a\n",
+            "HDF5",
+            "export the depth frames from the HDF5 file as 16-bit PNG or .npy (e.g. with h5py) and give those",
+        ),
+        (
+            b"ASTM-E57",
+            "E57",
+            "convert the scans to PLY (e.g. CloudCompare: File > Save as PLY, one file per scan) and give those",
+        ),
+        (
+            b"OFF\n",
+            "OFF mesh",
+            "convert it to PLY (e.g. MeshLab or Open3D) and give the PLY",
+        ),
+        (
+            b"OFF\r\n",
+            "OFF mesh",
+            "convert it to PLY (e.g. MeshLab or Open3D) and give the PLY",
+        ),
+        (
+            b"solid ",
+            "STL mesh",
+            "convert it to PLY (e.g. MeshLab or Open3D) and give the PLY",
+        ),
+        (
+            b"RIFF",
+            "RIFF (WebP?)",
+            "WebP and other RIFF images cannot hold 16-bit depth; give 16-bit PNG, TIFF, PGM, .npy or EXR depth images",
+        ),
+    ];
+    if let Some((_, f, a)) = magic.iter().find(|(m, _, _)| bytes.starts_with(m)) {
+        return Some((f, a));
+    }
+    let head = &bytes[..bytes.len().min(4096)];
+    let text = std::str::from_utf8(head).ok().or_else(|| {
+        // a multi-byte character cut at 4096
+        std::str::from_utf8(&head[..head.len().saturating_sub(3)]).ok()
+    })?;
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))?;
+    let word = first.split_whitespace().next().unwrap_or("");
+    if text.trim_start().starts_with("# .PCD") || matches!(word, "VERSION" | "FIELDS") {
+        return Some((
+            "PCD (PCL point cloud)",
+            "convert it to PLY (pcl_pcd2ply in.pcd out.ply, or Open3D) and give the PLY",
+        ));
+    }
+    if matches!(
+        word,
+        "v" | "vn" | "vt" | "f" | "o" | "g" | "mtllib" | "usemtl" | "s"
+    ) {
+        return Some((
+            "OBJ mesh",
+            "convert it to PLY (e.g. MeshLab, Blender or Open3D: o3d.io.write_triangle_mesh('out.ply', o3d.io.read_triangle_mesh('in.obj'))) and give the PLY; a range mesh keeps its holes, a complete model needs --outer none",
+        ));
+    }
+    None
 }
 
 /// Makes a message from a dependency fit on one line.
