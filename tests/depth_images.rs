@@ -6,6 +6,9 @@
 use std::io::Write;
 use std::path::Path;
 
+mod common;
+use common::{data, files_in, run, run_ok, stderr, stdout, write};
+
 use lacuna::io::depth::Sensor;
 use lacuna::io::{Input, ReadError, ReadParams, read_views};
 use lacuna::view::{InputKind, Intrinsics, RangeView};
@@ -586,4 +589,125 @@ fn every_real_frame_reads_with_the_sources_ranges() {
             assert!((pct - s).abs() <= 0.05 + 1e-9, "{file:?} invalid {pct}");
         }
     }
+}
+
+// ---------------------------------------------------------------- the binary
+
+#[test]
+fn cli_reads_a_real_frame_with_intrinsics_file_and_overrides() {
+    let frame = data("7scenes/frame-000150.depth.png");
+    let k = data("7scenes/camera-intrinsics.txt");
+    let out = run_ok(&[
+        "detect",
+        &frame,
+        "--intrinsics",
+        &k,
+        "--fx",
+        "600",
+        "--sensor",
+        "kinect",
+        "--invalid",
+        "65535",
+        "--report",
+        "-",
+        "--no-timings",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let view = &v["views"][0];
+    assert_eq!(view["kind"], "png");
+    assert_eq!(view["points"], 640 * 480 - 36874);
+    assert_eq!(view["invalid"], 36874);
+    assert_eq!(
+        view["intrinsics"],
+        serde_json::json!({"fx": 600.0, "fy": 585.0, "cx": 320.0, "cy": 240.0})
+    );
+    let read = &v["params"]["read"];
+    assert_eq!(read["intrinsics"], k.as_str());
+    assert_eq!(read["sensor"], "kinect");
+    assert_eq!(read["invalid"], serde_json::json!([65535.0]));
+    assert_eq!(read["fx"], 600.0);
+}
+
+#[test]
+fn cli_bad_intrinsics_and_depth_flags_are_one_line_errors() {
+    let dir = common::tempdir();
+    let frame = data("7scenes/frame-000150.depth.png");
+    let bad = write(
+        dir.path(),
+        "K.json",
+        r#"{"intrinsic_matrix": [585, 0, 320, 0, 585, 240, 0, 0]}"#,
+    );
+    let report = dir.path().join("r.json");
+    let (bad_s, report_s) = (bad.display().to_string(), report.display().to_string());
+    let cases: [(Vec<&str>, String); 4] = [
+        (
+            vec!["--intrinsics", &bad_s],
+            format!("{bad_s}: intrinsics: intrinsic_matrix: expected 9 numbers, found 8"),
+        ),
+        (
+            vec!["--sensor", "asus"],
+            "--sensor: unknown sensor 'asus' (expected one of tum, redwood".into(),
+        ),
+        (
+            vec!["--invalid", "65535,x"],
+            "--invalid: 'x' is not a number".into(),
+        ),
+        (
+            vec!["--sensor", "nyu-raw", "--depth-scale", "1000"],
+            "read.depth_scale = 1000: cannot be combined with sensor nyu-raw".into(),
+        ),
+    ];
+    for (flags, want) in cases {
+        let mut args = vec!["detect", frame.as_str(), "--report", report_s.as_str()];
+        args.extend(flags);
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let e = stderr(&o);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(e.contains(&want), "{e}");
+        assert!(!report.exists());
+    }
+}
+
+#[test]
+fn cli_folder_takes_depth_pngs_and_skips_colour_frames() {
+    let dir = common::tempdir();
+    let depth: Vec<u16> = (0..32 * 24).map(|i| 1500 + (i % 7) as u16).collect();
+    write(dir.path(), "a.depth.png", png16(32, 24, &depth));
+    let mut colour = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut colour, 4, 4);
+        enc.set_color(png::ColorType::Rgb);
+        let mut w = enc.write_header().unwrap();
+        w.write_image_data(&[9u8; 48]).unwrap();
+    }
+    write(dir.path(), "a.color.png", &colour);
+    let reports = common::tempdir();
+    let r = reports.path().join("r.jsonl");
+    let o = run_ok(&[
+        "detect",
+        common::s(dir.path()),
+        "--report",
+        common::s(&r),
+        "--no-progress",
+    ]);
+    let text = std::fs::read_to_string(&r).unwrap();
+    let reports = lacuna::io::report::parse_reports(&text).unwrap();
+    assert_eq!(reports.len(), 1, "{text}");
+    assert!(
+        reports[0]["input"]
+            .as_str()
+            .unwrap()
+            .ends_with("a.depth.png")
+    );
+    assert!(!stderr(&o).contains("a.color.png"));
+    assert_eq!(files_in(r.parent().unwrap()), ["r.jsonl"]);
+    // named explicitly, the colour frame is an error that says why
+    let o = run(&["detect", common::s(&dir.path().join("a.color.png"))]);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(
+        stderr(&o).contains("PNG: 8-bit RGB image, not a depth image"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -98,6 +98,18 @@ pub fn number_or_off(flag: &str, value: &str) -> Result<Option<f64>> {
     }
 }
 
+/// A comma-separated list of numbers.
+pub fn parse_numbers(flag: &str, value: &str) -> Result<Vec<f64>> {
+    value
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .with_context(|| format!("--{flag}: '{}' is not a number", t.trim()))
+        })
+        .collect()
+}
+
 /// `X,Y,Z` as three numbers.
 pub fn parse_viewpoint(s: &str) -> Result<[f64; 3]> {
     let parts: Vec<&str> = s.split(',').collect();

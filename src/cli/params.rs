@@ -16,7 +16,9 @@ use lacuna::holes::Outer;
 use lacuna::io::{DepthKind, SplitBy};
 use lacuna::{characterize, classify, detect, io};
 
-use super::{dflt, dflt_opt, number_or_off, parse_flag, parse_viewpoint, stage_args};
+use super::{
+    dflt, dflt_opt, number_or_off, parse_flag, parse_numbers, parse_viewpoint, stage_args,
+};
 
 fn defaults() -> Config {
     Config::default()
@@ -35,34 +37,63 @@ stage_args! {
         part: Option<String> => |p, v| p.part = Some(v),
 
         #[arg(long, value_name = "planar|radial",
-              help = dflt("EXR depth convention: along the optical axis or along the ray", "planar"))]
+              help = dflt("depth-image convention: along the optical axis or along the ray", "planar"))]
         depth: Option<String> => |p, v| p.depth = match v.as_str() {
             "planar" => DepthKind::Planar,
             "radial" => DepthKind::Radial,
             other => bail!("--depth takes planar or radial, got '{other}'"),
         },
 
-        /// EXR depths above this are invalid [default: none].
+        /// Depth images: depths above this (metres) are invalid [default: none].
         #[arg(long, value_name = "Z")]
         max_depth: Option<f64> => |p, v| p.max_depth = Some(v),
+
+        /// Depth images: metres = value / S [default: the --sensor preset's, else
+        /// 1000 for integer images (PNG), 1 for float images (EXR)].
+        #[arg(long, value_name = "S")]
+        depth_scale: Option<f64> => |p, v| p.depth_scale = Some(v),
+
+        /// Depth images: the sensor's convention: tum (/5000), redwood, realsense,
+        /// kinect (/1000), sun ((d>>3)|(d<<13), /1000), nyu-raw (351.3/(1092.5-d),
+        /// 2047 invalid), kitti (/256), 7scenes (/1000, 65535 invalid) [default: none].
+        #[arg(long, value_name = "NAME")]
+        sensor: Option<String> => |p, v| p.sensor = Some(parse_flag("sensor", &v)?),
+
+        /// Depth images: raw values that mean "no reading", comma-separated, besides
+        /// 0 and non-finite values (e.g. 65535) [default: none].
+        #[arg(long, value_name = "V[,V...]")]
+        invalid: Option<String> => |p, v| p.invalid = parse_numbers("invalid", &v)?,
+
+        /// Depth images: intrinsics file: Open3D PinholeCameraIntrinsic JSON, ROS
+        /// camera_info YAML, COLMAP cameras.txt (PINHOLE, SIMPLE_PINHOLE) or a plain
+        /// 3x3 matrix; --fx --fy --cx --cy override its values [default: none].
+        #[arg(long, value_name = "FILE")]
+        intrinsics: Option<PathBuf> => |p, v| {
+            p.intrinsics = Some(v.display().to_string());
+            p.loaded_intrinsics = None;
+        },
 
         #[arg(long, value_name = "DEG",
               help = dflt("horizontal field of view for default intrinsics, degrees", defaults().read.hfov))]
         hfov: Option<f64> => |p, v| p.hfov = v,
 
-        /// Focal length along u, pixels [default: (W/2)/tan(hfov/2)].
+        /// Focal length along u, pixels [default: the --intrinsics file's, else
+        /// (W/2)/tan(hfov/2)].
         #[arg(long)]
         fx: Option<f64> => |p, v| p.fx = Some(v),
 
-        /// Focal length along v, pixels [default: fx from hfov].
+        /// Focal length along v, pixels [default: the --intrinsics file's, else fx
+        /// from hfov].
         #[arg(long)]
         fy: Option<f64> => |p, v| p.fy = Some(v),
 
-        /// Principal point column, pixels [default: (W-1)/2].
+        /// Principal point column, pixels [default: the --intrinsics file's, else
+        /// (W-1)/2].
         #[arg(long)]
         cx: Option<f64> => |p, v| p.cx = Some(v),
 
-        /// Principal point row, pixels [default: (H-1)/2].
+        /// Principal point row, pixels [default: the --intrinsics file's, else
+        /// (H-1)/2].
         #[arg(long)]
         cy: Option<f64> => |p, v| p.cy = Some(v),
 
@@ -254,6 +285,7 @@ impl ParamArgs {
             None => Config::default(),
         };
         self.read.apply(&mut c.read)?;
+        c.read.load_intrinsics()?;
         self.detect.apply(&mut c.detect)?;
         self.characterize.apply(&mut c.characterize)?;
         self.classify.apply(&mut c.classify)?;

@@ -92,6 +92,9 @@ pub struct ViewReport {
     pub viewpoint: P3,
     /// Whether the viewpoint is known (false: assumed).
     pub viewpoint_known: bool,
+    /// The pinhole intrinsics used, for depth images (null otherwise): explicit
+    /// flags, else the `--intrinsics` file, else `hfov`.
+    pub intrinsics: Option<crate::view::Intrinsics>,
     /// Seconds per stage (null with `--no-timings`).
     pub timings: Option<ViewTimings>,
     /// Regions too small to be holes (`min_contour`).
@@ -169,6 +172,7 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
         spacing: finite(o.mesh.median_spacing),
         viewpoint: v.viewpoint,
         viewpoint_known: v.viewpoint_known,
+        intrinsics: v.intrinsics,
         timings: timings.then_some(o.timings),
         small_regions: o.detection.small_regions,
         borders: BordersReport {
