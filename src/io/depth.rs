@@ -253,18 +253,17 @@ pub(super) fn check_camera_size(
     height: u32,
     params: &ReadParams,
 ) -> Result<(), ReadError> {
-    if let Some(c) = &params.loaded_intrinsics {
-        if let Some([w, h]) = c.size {
-            if [w, h] != [width, height] {
-                return Err(ReadError::Intrinsics {
-                    path: name.to_string(),
-                    message: format!(
-                        "the intrinsics file {} is for {w}x{h} images, this one is {width}x{height}",
-                        c.path
-                    ),
-                });
-            }
-        }
+    if let Some(c) = &params.loaded_intrinsics
+        && let Some([w, h]) = c.size
+        && [w, h] != [width, height]
+    {
+        return Err(ReadError::Intrinsics {
+            path: name.to_string(),
+            message: format!(
+                "the intrinsics file {} is for {w}x{h} images, this one is {width}x{height}",
+                c.path
+            ),
+        });
     }
     Ok(())
 }
