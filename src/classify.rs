@@ -5,8 +5,9 @@
 //!
 //! * `model` (default): the score is the artifact probability of a logistic
 //!   model over the paper's features and the physical cues ([`crate::model`]),
-//!   `artifact` when it exceeds the model's threshold; the decision lists its
-//!   top contributing features;
+//!   after the class prior of the setting ([`Params::opening_prior`]), and
+//!   `artifact` when it exceeds the threshold in force ([`Params::model_threshold`],
+//!   else the model's own); the decision lists its top contributing features;
 //! * `paper`: the score is `I`, `artifact` when it exceeds [`Params::threshold`].
 //!
 //! A hole whose features carry a reason (too short for the windows, empty
@@ -56,6 +57,18 @@ pub struct Params {
     /// Model file of the `model` profile (default none: the built-in model,
     /// `src/model/default.json`).
     pub model: Option<String>,
+    /// Model profile: `artifact` when the score exceeds this (default none: the
+    /// model file's own threshold, 0.5 for the shipped model, whose fit is
+    /// class-balanced). `lacuna calibrate --write-config` on reports of the model
+    /// profile writes it.
+    pub model_threshold: Option<f64>,
+    /// Model profile: the share of openings among the holes of the setting, a
+    /// class prior in (0, 1) (default none: the training data's balance, 0.5).
+    /// The model's log-odds move by `logit(0.5) - logit(prior)`, so a prior
+    /// of 0.1 (room-scale RGB-D frames, where nearly every hole is an artifact)
+    /// adds ln 9 = 2.2 toward artifact; the score reported is the probability
+    /// after the prior.
+    pub opening_prior: Option<f64>,
     /// The model read from `model` ([`Params::load_model`]); not serialized.
     #[serde(skip)]
     pub loaded: Option<Arc<Model>>,
@@ -67,6 +80,8 @@ impl Default for Params {
             threshold: 0.0168,
             profile: Profile::Model,
             model: None,
+            model_threshold: None,
+            opening_prior: None,
             loaded: None,
         }
     }
@@ -79,6 +94,24 @@ impl Params {
             self.loaded = Some(Arc::new(Model::from_file(std::path::Path::new(path))?));
         }
         Ok(())
+    }
+
+    /// The log-odds shift of [`Params::opening_prior`]: `ln((1 - prior) / prior)`
+    /// (0 without a prior).
+    ///
+    /// ```
+    /// let p = lacuna::classify::Params { opening_prior: Some(0.1), ..Default::default() };
+    /// assert!((p.prior_shift() - 9f64.ln()).abs() < 1e-12);
+    /// assert_eq!(lacuna::classify::Params::default().prior_shift(), 0.0);
+    /// ```
+    pub fn prior_shift(&self) -> f64 {
+        self.opening_prior.map_or(0.0, |p| ((1.0 - p) / p).ln())
+    }
+
+    /// The class threshold in force in the model profile:
+    /// [`Params::model_threshold`], else the model's own.
+    pub fn model_threshold_for(&self, model: &Model) -> f64 {
+        self.model_threshold.unwrap_or(model.threshold)
     }
 
     /// The model of the `model` profile: the loaded file, else the built-in one.
@@ -177,8 +210,19 @@ pub fn classify(features: &Features, params: &Params) -> Classification {
                 Ok(m) => m,
                 Err(e) => return unclassified(e.to_string()),
             };
-            let p = m.predict(&model::feature_vector(features));
-            (p.probability, m.threshold, p.explanation)
+            let shift = params.prior_shift();
+            let p = m.predict_shifted(&model::feature_vector(features), shift);
+            let mut explanation = p.explanation;
+            if shift != 0.0 {
+                explanation.push(Contribution {
+                    feature: "opening_prior".into(),
+                    value: params.opening_prior,
+                    contribution: shift,
+                });
+                model::sort_contributions(&mut explanation);
+                explanation.truncate(model::TOP_CONTRIBUTIONS);
+            }
+            (p.probability, params.model_threshold_for(m), explanation)
         }
     };
     let class = if score > threshold {

@@ -169,6 +169,23 @@ impl Config {
                 )?;
             }
         }
+        let c = &self.classify;
+        if let Some(p) = c.opening_prior {
+            check(
+                p > 0.0 && p < 1.0,
+                "classify.opening_prior",
+                p,
+                "must be a share of openings strictly between 0 and 1",
+            )?;
+        }
+        if let Some(t) = c.model_threshold {
+            check(
+                t.is_finite(),
+                "classify.model_threshold",
+                t,
+                "must be finite",
+            )?;
+        }
         check(
             self.detect.holes.min_contour >= 3,
             "detect.holes.min_contour",

@@ -17,8 +17,8 @@
 //! **Metrics**, per input format (`exr`, `ply`): detection recall per label over
 //! labeled non-border regions of at least `min_pixels` pixels; spurious holes;
 //! for the holes with a label and a score: the score's ROC AUC and the confusion,
-//! accuracy and balanced accuracy at the threshold in force (the reports': the
-//! model's threshold in the `model` profile, `params.classify.threshold` in the
+//! accuracy and balanced accuracy at the threshold in force (the reports':
+//! `params.classify.model_threshold`, else the model's, in the `model` profile, `params.classify.threshold` in the
 //! `paper` profile; or the training run's calibrated threshold with `--train`); the same for the size-only rules on `contour_points` ("artifact if
 //! larger than N", "artifact if smaller than N"), whose threshold is calibrated on
 //! this set (in-sample) or taken from `--train`; a row per cause (that cause
@@ -917,12 +917,15 @@ pub fn eval_dirs(data: &Path, reports: &Path, opts: &EvalOptions) -> Result<Eval
     ))
 }
 
-/// The threshold a report's holes were classified with: the model's in the
-/// `model` profile (the built-in model, or the report's `--model` file when it
+/// The threshold a report's holes were classified with: `model_threshold`, else
+/// the model's, in the `model` profile (the built-in model, or the report's `--model` file when it
 /// can be read), `params.classify.threshold` in the `paper` profile.
 fn report_threshold(r: &serde_json::Value) -> Option<f64> {
     let c = r.pointer("/params/classify")?;
     if c.get("profile").and_then(|p| p.as_str()) == Some("model") {
+        if let Some(t) = c.get("model_threshold").and_then(|t| t.as_f64()) {
+            return Some(t);
+        }
         let model = match c.get("model").and_then(|m| m.as_str()) {
             Some(path) => crate::model::Model::from_file(Path::new(path)).ok(),
             None => crate::model::Model::builtin().ok().cloned(),

@@ -21,8 +21,9 @@ pub struct CalibrateArgs {
     pub labels: PathBuf,
 
     /// Save the parameters with the chosen threshold as a JSON config for
-    /// `detect --config`; the other parameters come from --config, else from the
-    /// first report's `params`.
+    /// `detect --config`: `classify.model_threshold` when the reports' profile is
+    /// `model` (the default), `classify.threshold` for `paper`; the other
+    /// parameters come from --config, else from the first report's `params`.
     #[arg(long, value_name = "FILE")]
     pub write_config: Option<PathBuf>,
 
@@ -88,7 +89,21 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
                 .context("the first report's params are not a lacuna config")?
                 .unwrap_or_default(),
         };
-        config.classify.threshold = cal.threshold;
+        // The threshold goes where the reports' profile reads it.
+        let field = match config.classify.profile {
+            lacuna::classify::Profile::Model => {
+                config.classify.model_threshold = Some(cal.threshold);
+                "classify.model_threshold"
+            }
+            lacuna::classify::Profile::Paper => {
+                config.classify.threshold = cal.threshold;
+                "classify.threshold"
+            }
+        };
+        eprintln!(
+            "{field} = {} ({:?} profile)",
+            cal.threshold, config.classify.profile
+        );
         let mut bytes = serde_json::to_vec_pretty(&config)?;
         bytes.push(b'\n');
         write_atomic(&Target::Path(out.clone()), &bytes)?;

@@ -245,6 +245,18 @@ stage_args! {
         #[arg(long, value_name = "model|paper")]
         profile: Option<String> => |p, v| p.profile = parse_flag("profile", &v)?,
 
+        /// Model profile: artifact when the model's score exceeds this, as written
+        /// by `calibrate --write-config` [default: the model's own threshold, 0.5
+        /// for the built-in model].
+        #[arg(long, value_name = "P")]
+        model_threshold: Option<f64> => |p, v| p.model_threshold = Some(v),
+
+        /// Model profile: the share of openings expected among the holes (a class
+        /// prior in (0, 1); e.g. 0.1 for room-scale RGB-D frames, where nearly
+        /// every hole is an artifact) [default: none: the training data's 0.5].
+        #[arg(long, value_name = "SHARE")]
+        opening_prior: Option<f64> => |p, v| p.opening_prior = Some(v),
+
         /// Model file for the model profile, as written by `lacuna train`
         /// [default: the built-in model].
         #[arg(long, value_name = "FILE")]

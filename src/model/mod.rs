@@ -350,6 +350,22 @@ impl Model {
     /// assert!((0.0..=1.0).contains(&p.probability));
     /// ```
     pub fn predict(&self, values: &FeatureValues) -> Prediction {
+        self.predict_shifted(values, 0.0)
+    }
+
+    /// [`Model::predict`] with `shift` added to the log-odds (a class prior,
+    /// [`crate::classify::Params::prior_shift`]); the contributions are the
+    /// features' only.
+    ///
+    /// ```
+    /// use lacuna::model::{Model, FeatureValues};
+    /// let m = Model::builtin().unwrap();
+    /// let v = FeatureValues::default();
+    /// let logit = |p: f64| (p / (1.0 - p)).ln();
+    /// let (p0, p1) = (m.predict(&v).probability, m.predict_shifted(&v, 2.0).probability);
+    /// assert!((logit(p1) - logit(p0) - 2.0).abs() < 1e-9);
+    /// ```
+    pub fn predict_shifted(&self, values: &FeatureValues, shift: f64) -> Prediction {
         let mut contributions: Vec<Contribution> = self
             .features
             .iter()
@@ -362,13 +378,9 @@ impl Model {
                 }
             })
             .collect();
-        let eta = self.intercept + contributions.iter().map(|c| c.contribution).sum::<f64>();
-        contributions.sort_by(|a, b| {
-            b.contribution
-                .abs()
-                .total_cmp(&a.contribution.abs())
-                .then_with(|| a.feature.cmp(&b.feature))
-        });
+        let eta =
+            self.intercept + shift + contributions.iter().map(|c| c.contribution).sum::<f64>();
+        sort_contributions(&mut contributions);
         contributions.truncate(TOP_CONTRIBUTIONS);
         let p = sigmoid(eta);
         Prediction {
@@ -383,6 +395,16 @@ impl Model {
         s.push('\n');
         s
     }
+}
+
+/// Orders contributions by magnitude, largest first (ties by name).
+pub fn sort_contributions(contributions: &mut [Contribution]) {
+    contributions.sort_by(|a, b| {
+        b.contribution
+            .abs()
+            .total_cmp(&a.contribution.abs())
+            .then_with(|| a.feature.cmp(&b.feature))
+    });
 }
 
 /// One line of `detect --explain` for a hole: class, score and contributions.
