@@ -181,7 +181,8 @@ fn child_frames(dir: &Path, mesher: &str, ply: bool, jobs: usize) {
     inputs.sort();
     let out = tempfile::tempdir().expect("temp dir");
     let mut config = Config::default();
-    config.detect.triangulate.mesher = Some(mesher.parse().expect("mesher"));
+    config.detect.triangulate.mesher =
+        Some(lacuna::choice::parse("mesher", mesher).expect("mesher"));
     let job = Job {
         inputs: inputs.into_iter().map(Input::Path).collect(),
         ply: ply.then(|| PlyOutput::Dir(out.path().to_path_buf())),

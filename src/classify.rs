@@ -18,7 +18,10 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::characterize::Features;
-use crate::model::{self, Contribution, Model, ModelError};
+pub use crate::characterize::irregularity;
+use crate::model::{self, Model, ModelError};
+use crate::outcome::Contribution;
+pub use crate::outcome::{Class, Classification};
 
 /// Which classifier decides.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -29,17 +32,6 @@ pub enum Profile {
     Model,
     /// The paper's irregularity against [`Params::threshold`].
     Paper,
-}
-
-impl std::str::FromStr for Profile {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "model" => Ok(Profile::Model),
-            "paper" => Ok(Profile::Paper),
-            other => Err(format!("profile '{other}' is neither 'model' nor 'paper'")),
-        }
-    }
 }
 
 /// Parameters of the classification stage. `Default` gives the shipped values.
@@ -122,55 +114,6 @@ impl Params {
             (None, Some(p)) => Err(ModelError::Invalid(format!("model file {p} not loaded"))),
         }
     }
-}
-
-/// The class of a hole.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Class {
-    /// Caused by acquisition: to be repaired.
-    Artifact,
-    /// Part of the object: to be kept.
-    Opening,
-    /// Could not be characterized (see the reason).
-    Unclassified,
-}
-
-/// The decision for one hole.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Classification {
-    /// The class.
-    pub class: Class,
-    /// The number the threshold is applied to (higher means artifact).
-    pub score: Option<f64>,
-    /// `I = |SI| (S_tau + S_T)`, or `S_T` when SI is undefined.
-    pub irregularity: Option<f64>,
-    /// Why the hole is unclassified.
-    pub reason: Option<String>,
-    /// Top contributing features of the model's decision (empty in the paper
-    /// profile), largest magnitude first.
-    pub explanation: Vec<Contribution>,
-}
-
-/// The irregularity `I = |SI| (S_tau + S_T)`, or `S_T` when `SI` is undefined;
-/// `None` when an entropy is missing.
-///
-/// ```
-/// use lacuna::characterize::Features;
-/// use lacuna::classify::irregularity;
-/// let f = Features { torsion_entropy: Some(1.0), tangent_entropy: Some(2.0),
-///                    shape_index: Some(-0.5), ..Features::default() };
-/// assert_eq!(irregularity(&f), Some(1.5));
-/// let planar = Features { shape_index: None, ..f };
-/// assert_eq!(irregularity(&planar), Some(2.0));
-/// ```
-pub fn irregularity(features: &Features) -> Option<f64> {
-    let s_t = features.tangent_entropy?;
-    let i = match features.shape_index {
-        Some(si) => si.abs() * (features.torsion_entropy? + s_t),
-        None => s_t,
-    };
-    i.is_finite().then_some(i)
 }
 
 /// Classifies one hole from its features.

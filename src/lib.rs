@@ -14,6 +14,7 @@
 pub mod batch;
 pub mod calibrate;
 pub mod characterize;
+pub mod choice;
 pub mod classify;
 pub mod config;
 pub mod detect;

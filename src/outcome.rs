@@ -1,19 +1,104 @@
-//! What a processed view is: the plain data the writers turn into files.
+//! What a processed view is: the plain data the writers (`io::annotated_ply`,
+//! `io::report`, `render`) turn into files. Nothing here depends on an algorithm
+//! module: the classes, decisions and named feature values are defined here (the
+//! algorithms re-export them: `classify::Class`, `model::Contribution`, ...), and
+//! `stages::assemble` turns the stages' results into these types.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::characterize::Features;
-use crate::classify::{Class, Classification};
-use crate::holes::{Detection, Hole};
+use crate::holes::hole::{Detection, Hole};
 use crate::view::{Projection, RangeView};
 
-/// One hole with its characterization and class.
+/// The class of a hole.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Class {
+    /// Caused by acquisition: to be repaired.
+    Artifact,
+    /// Part of the object: to be kept.
+    Opening,
+    /// Could not be characterized (see the reason).
+    Unclassified,
+}
+
+impl Class {
+    /// Its name, as in the report: `artifact`, `opening`, `unclassified`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Class::Artifact => "artifact",
+            Class::Opening => "opening",
+            Class::Unclassified => "unclassified",
+        }
+    }
+}
+
+/// The decision for one hole.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Classification {
+    /// The class.
+    pub class: Class,
+    /// The number the threshold is applied to (higher means artifact).
+    pub score: Option<f64>,
+    /// `I = |SI| (S_tau + S_T)`, or `S_T` when SI is undefined.
+    pub irregularity: Option<f64>,
+    /// Why the hole is unclassified.
+    pub reason: Option<String>,
+    /// Top contributing features of the model's decision (empty in the paper
+    /// profile), largest magnitude first.
+    pub explanation: Vec<Contribution>,
+}
+
+/// One feature's share in a decision.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Contribution {
+    /// Feature name.
+    pub feature: String,
+    /// Its value (null: missing, filled).
+    pub value: Option<f64>,
+    /// Coefficient times standardized value, in log-odds (positive: toward artifact).
+    pub contribution: f64,
+}
+
+/// Named feature values of one hole (`None`: not measurable), in
+/// [`crate::model::FEATURE_NAMES`] order; serialized as a JSON object.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FeatureValues(pub Vec<(&'static str, Option<f64>)>);
+
+impl FeatureValues {
+    /// The value of `name`, if present and finite.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.0
+            .iter()
+            .find(|(n, _)| *n == name)
+            .and_then(|(_, v)| *v)
+            .filter(|v| v.is_finite())
+    }
+}
+
+impl Serialize for FeatureValues {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, &v.filter(|x| x.is_finite()))?;
+        }
+        m.end()
+    }
+}
+
+/// One hole with its measures and class.
 #[derive(Debug, Clone)]
 pub struct HoleOutcome {
     /// The hole and its contour.
     pub hole: Hole,
-    /// What characterization measured.
-    pub features: Features,
+    /// Conditional entropy of the torsion sequence, `S_tau`.
+    pub torsion_entropy: Option<f64>,
+    /// Conditional entropy of the tangent-angle sequence, `S_T`.
+    pub tangent_entropy: Option<f64>,
+    /// Context shape index `SI` (signed; `None` when undefined).
+    pub shape_index: Option<f64>,
+    /// Every named feature (the model's inputs), `docs/ALGORITHM.md` "Physical cues".
+    pub features: FeatureValues,
     /// The decision.
     pub classification: Classification,
 }
@@ -27,6 +112,26 @@ impl HoleOutcome {
             Class::Artifact => 3,
             Class::Unclassified => 4,
         }
+    }
+
+    /// Its line of `detect --explain`: class, score and top contributions.
+    pub fn explanation_line(&self) -> String {
+        let c = &self.classification;
+        let score = c.score.map_or_else(|| "-".into(), |s| format!("{s:.3}"));
+        let parts: Vec<String> = c
+            .explanation
+            .iter()
+            .map(|e| {
+                let v = e.value.map_or_else(|| "null".into(), |v| format!("{v:.4}"));
+                format!("{}={v} ({:+.2})", e.feature, e.contribution)
+            })
+            .collect();
+        format!(
+            "  hole {}: {} score {score}: {}",
+            self.hole.id,
+            c.class.name(),
+            parts.join(", ")
+        )
     }
 }
 

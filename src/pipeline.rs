@@ -515,14 +515,7 @@ fn finish_file(
                 (sink.log)(Event::Line(&summary_line(&input, o)));
                 if job.explain {
                     for h in &o.holes {
-                        let c = &h.classification;
-                        let line = crate::model::explanation_line(
-                            h.hole.id,
-                            c.class,
-                            c.score,
-                            &c.explanation,
-                        );
-                        (sink.log)(Event::Line(&line));
+                        (sink.log)(Event::Line(&h.explanation_line()));
                     }
                 }
                 sink.summary.views += 1;

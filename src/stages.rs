@@ -235,7 +235,10 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         .zip(results)
         .map(|(hole, r)| HoleOutcome {
             hole,
-            features: r.features,
+            torsion_entropy: r.features.torsion_entropy,
+            tangent_entropy: r.features.tangent_entropy,
+            shape_index: r.features.shape_index,
+            features: crate::model::feature_vector(&r.features),
             classification: r.classification,
         })
         .collect();

@@ -62,21 +62,6 @@ pub enum Projection {
     Xy,
 }
 
-impl std::str::FromStr for Projection {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "pixel" => Ok(Projection::Pixel),
-            "perspective" => Ok(Projection::Perspective),
-            "spherical" => Ok(Projection::Spherical),
-            "xy" => Ok(Projection::Xy),
-            other => Err(format!(
-                "unknown projection '{other}' (expected pixel, perspective, spherical or xy)"
-            )),
-        }
-    }
-}
-
 /// Pinhole intrinsics, OpenCV convention (x right, y down, z forward; `u` = column,
 /// `v` = row). Point = `((u - cx) z / fx, (v - cy) z / fy, z)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

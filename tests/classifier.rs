@@ -2,10 +2,13 @@
 //! the shipped model on the data samples, and a training run of the real binary.
 
 use lacuna::config::Config;
-use lacuna::model::scenes::{Kind, Sensor, write_set};
+use lacuna::io::{Input, ReadParams, read_views};
 use lacuna::model::{FEATURE_NAMES, Model};
 use lacuna::stages::process_view;
 use lacuna::synth::fixtures::TwoPlanes;
+use lacuna::synth::raycast::{Cutout, Frame, Placed, Shape};
+use lacuna::synth::scene::{Object, Scene, Sensor, wall};
+use lacuna::synth::scene_files;
 use lacuna::view::{InputKind, Intrinsics, RangeView, ViewBuilder};
 use serde_json::Value;
 
@@ -35,37 +38,80 @@ fn depth_relation_takes_opposite_signs_for_an_opening_and_an_occlusion() {
     let config = Config::default();
     let opening = process_view(plate_with_hole_and_wall(12.0), &config).unwrap();
     assert_eq!(opening.holes.len(), 1);
-    let c = &opening.holes[0].features.cues;
-    assert!(c.median_range_diff.unwrap() > 0.5, "{c:?}");
-    assert!(c.farther_share.unwrap() > 0.9, "{c:?}");
-    assert!(c.island_range_diff.unwrap() > 0.5, "{c:?}");
-    assert!(c.compactness.unwrap() > 0.85, "{c:?}");
+    let c = &opening.holes[0].features;
+    let v = |name: &str| c.get(name).unwrap();
+    assert!(v("median_range_diff") > 0.5, "{c:?}");
+    assert!(v("farther_share") > 0.9, "{c:?}");
+    assert!(v("island_range_diff") > 0.5, "{c:?}");
+    assert!(v("compactness") > 0.85, "{c:?}");
 
     // A box in front of a wall: the rim is on the wall, the box across is nearer.
     let shadow = process_view(TwoPlanes::default().view(true), &config).unwrap();
     assert_eq!(shadow.holes.len(), 1);
-    let c = &shadow.holes[0].features.cues;
-    assert!(c.median_range_diff.unwrap() < -0.3, "{c:?}");
-    assert!(c.nearer_share.unwrap() > 0.9, "{c:?}");
-    assert!(c.island_range_diff.unwrap() < -0.3, "{c:?}");
+    let c = &shadow.holes[0].features;
+    let v = |name: &str| c.get(name).unwrap();
+    assert!(v("median_range_diff") < -0.3, "{c:?}");
+    assert!(v("nearer_share") > 0.9, "{c:?}");
+    assert!(v("island_range_diff") < -0.3, "{c:?}");
+}
+
+/// The view a virtual range scan of `scene` gives (its EXR, read back).
+fn scanned(scene: &Scene) -> RangeView {
+    let files = scene_files(scene, "scene").unwrap();
+    let dir = common::tempdir();
+    let exr = common::write(dir.path(), "scene.exr", &files.exr);
+    let mut views = read_views(&Input::Path(exr), &ReadParams::default()).unwrap();
+    views.remove(0)
+}
+
+fn object(name: &str, shape: Shape, frame: Frame) -> Object {
+    Object {
+        name: name.into(),
+        placed: Placed { shape, frame },
+        patches: Vec::new(),
+    }
 }
 
 #[test]
-fn generated_scenes_separate_by_depth_relation() {
-    let s = Sensor::default();
+fn scanned_scenes_separate_by_depth_relation() {
+    // `lacuna synth`'s scanner (projector beside the camera, noise, quantization):
+    // a box before a wall casts a shadow whose rim is on the wall (the box across
+    // it is nearer); a plate with a round opening shows the wall behind it.
+    let sensor = Sensor {
+        width: 128,
+        height: 96,
+        projector: Some([0.08, 0.0, 0.0]),
+        ..Sensor::default()
+    };
+    let boxed = object(
+        "box",
+        Shape::Cuboid {
+            half: [0.3, 0.3, 0.1],
+        },
+        Frame::new([0.0, 0.0, 2.0], 0.0, 0.0, 0.0),
+    );
+    let plate = object(
+        "plate",
+        Shape::Plate {
+            half: [1.5, 1.2],
+            cutouts: vec![Cutout::Circle {
+                c: [0.0, 0.0],
+                r: 0.25,
+            }],
+        },
+        Frame::new([0.0, 0.0, 2.0], 0.0, 0.0, 0.0),
+    );
     let mut signs = Vec::new();
-    for (kind, seed) in [(Kind::Shadow, 3), (Kind::Opening, 2)] {
-        let scene = lacuna::model::scenes::scene(kind, seed, &s).unwrap();
-        let out = process_view(scene.view, &Config::default()).unwrap();
-        assert!(!out.holes.is_empty(), "{kind:?}");
-        signs.push(
-            out.holes[0]
-                .features
-                .cues
-                .median_range_diff
-                .unwrap()
-                .signum(),
-        );
+    for objects in [vec![wall(4.0, 0.0), boxed], vec![wall(4.0, 0.0), plate]] {
+        let scene = Scene {
+            seed: 0,
+            sensor: sensor.clone(),
+            objects,
+        };
+        let out = process_view(scanned(&scene), &Config::default()).unwrap();
+        assert_eq!(out.holes.len(), 1);
+        let d = out.holes[0].features.get("median_range_diff").unwrap();
+        signs.push(d.signum());
     }
     assert_eq!(signs, [-1.0, 1.0]);
 }
@@ -138,71 +184,9 @@ fn default_model_classifies_the_data_samples() {
 }
 
 #[test]
-fn train_writes_a_model_that_detect_uses() {
-    let dir = tempfile::tempdir().unwrap();
-    let set = dir.path().join("set");
-    let kinds = [Kind::Shadow, Kind::Dropout, Kind::Opening];
-    let s = write_set(&set, &kinds, 7, 12, &Sensor::default(), &Config::default()).unwrap();
-    assert!(s.artifacts > 0 && s.openings > 0);
-    let model = dir.path().join("model.json");
-    let set_s = set.to_str().unwrap();
-    let o = run(&[
-        "train",
-        "--data",
-        set_s,
-        "--test",
-        set_s,
-        "-o",
-        model.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        out.contains("training: ") && out.contains("nearer_share"),
-        "{out}"
-    );
-    let m = Model::from_file(&model).unwrap();
-    assert_eq!(m.training.holes, s.artifacts + s.openings);
-    assert_eq!(m.training.data, [set_s]);
-    // Training is deterministic.
-    let again = dir.path().join("again.json");
-    assert!(
-        run(&["train", "--data", set_s, "-o", again.to_str().unwrap()])
-            .status
-            .success()
-    );
-    assert_eq!(
-        std::fs::read(&model).unwrap(),
-        std::fs::read(&again).unwrap()
-    );
-
-    let o = run(&[
-        "detect",
-        &data("dragonStandRight_48.ply"),
-        "--model",
-        model.to_str().unwrap(),
-        "--report",
-        "-",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(v["params"]["classify"]["model"], model.to_str().unwrap());
-    assert!(check_holes(&v, false) > 0);
-
-    let o = run(&[
-        "detect",
-        &data("dragonStandRight_48.ply"),
-        "--model",
-        "/nonexistent.json",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let bad = run(&["train", "--data", dir.path().to_str().unwrap()]);
-    assert!(!bad.status.success());
-}
-
-#[test]
-fn the_shipped_models_pipeline_runs_on_a_few_synth_scenes() {
-    // benches/cls_train.sh in miniature: synth, detect --report, eval --labels-out, train
+fn train_on_a_few_synth_scenes_writes_a_model_that_detect_uses() {
+    // benches/cls_train.sh in miniature: synth, detect --report, eval --labels-out,
+    // train; then detect with the trained model.
     let dir = tempfile::tempdir().unwrap();
     let p = |s: &str| dir.path().join(s).to_str().unwrap().to_string();
     let scenes = p("scenes");
@@ -234,10 +218,13 @@ fn the_shipped_models_pipeline_runs_on_a_few_synth_scenes() {
     // the model profile's threshold in force is the model's
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(table.contains("0.5000 (report"), "{table}");
+
     let model = p("model.json");
     let o = run(&[
         "train",
         "--data",
+        &reports,
+        "--test",
         &reports,
         "--features",
         "nearer_share,farther_share,angular_area",
@@ -245,12 +232,57 @@ fn the_shipped_models_pipeline_runs_on_a_few_synth_scenes() {
         &model,
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("training: ") && out.contains("nearer_share"),
+        "{out}"
+    );
     let m = Model::from_file(std::path::Path::new(&model)).unwrap();
     let names: Vec<&str> = m.features.iter().map(|f| f.name.as_str()).collect();
     assert_eq!(names, ["nearer_share", "farther_share", "angular_area"]);
     assert!(m.training.artifacts > 0 && m.training.openings > 0);
+    assert_eq!(m.training.data, [reports.as_str()]);
+    // Training is deterministic.
+    let again = p("again.json");
+    let o = run(&[
+        "train",
+        "--data",
+        &reports,
+        "--features",
+        "nearer_share,farther_share,angular_area",
+        "-o",
+        &again,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(&model).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+
+    let o = run(&[
+        "detect",
+        &data("dragonStandRight_48.ply"),
+        "--model",
+        &model,
+        "--report",
+        "-",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["params"]["classify"]["model"], model.as_str());
+    assert!(check_holes(&v, false) > 0);
+
+    let o = run(&[
+        "detect",
+        &data("dragonStandRight_48.ply"),
+        "--model",
+        "/nonexistent.json",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
     let bad = run(&["train", "--data", &reports, "--features", "nope"]);
     assert!(!bad.status.success());
+    let bad = run(&["train", "--data", &scenes]);
+    assert!(!bad.status.success(), "a folder without reports and labels");
 }
 
 #[test]

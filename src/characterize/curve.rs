@@ -31,19 +31,6 @@ pub enum Weights {
     Gaussian,
 }
 
-impl std::str::FromStr for Weights {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "uniform" => Ok(Weights::Uniform),
-            "gaussian" => Ok(Weights::Gaussian),
-            other => Err(format!(
-                "unknown weights '{other}' (expected uniform or gaussian)"
-            )),
-        }
-    }
-}
-
 /// How the window points are weighted: the kind and, for Gaussian weights, `sigma`
 /// relative to the window's half arc length.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -23,20 +23,6 @@ pub enum Estimator {
     SampEn,
 }
 
-impl std::str::FromStr for Estimator {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "binned" => Ok(Estimator::Binned),
-            "apen" => Ok(Estimator::ApEn),
-            "sampen" => Ok(Estimator::SampEn),
-            other => Err(format!(
-                "unknown estimator '{other}' (expected binned, apen or sampen)"
-            )),
-        }
-    }
-}
-
 /// How a sequence is standardized before binning or matching.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -51,20 +37,6 @@ pub enum Standardize {
     /// Ranks (ties get their average rank), then mean/std: only the order of the
     /// values counts.
     Rank,
-}
-
-impl std::str::FromStr for Standardize {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "mean_std" => Ok(Standardize::MeanStd),
-            "median_mad" => Ok(Standardize::MedianMad),
-            "rank" => Ok(Standardize::Rank),
-            other => Err(format!(
-                "unknown standardization '{other}' (expected mean_std, median_mad or rank)"
-            )),
-        }
-    }
 }
 
 /// Settings of one entropy estimate. `Default` is the paper's (binned, mean/std,

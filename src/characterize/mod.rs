@@ -355,6 +355,27 @@ pub struct Features {
     pub cues: Box<cues::Cues>,
 }
 
+/// The paper's irregularity (eq. 13) `I = |SI| (S_tau + S_T)`, or `S_T` when `SI` is undefined;
+/// `None` when an entropy is missing.
+///
+/// ```
+/// use lacuna::characterize::Features;
+/// use lacuna::characterize::irregularity;
+/// let f = Features { torsion_entropy: Some(1.0), tangent_entropy: Some(2.0),
+///                    shape_index: Some(-0.5), ..Features::default() };
+/// assert_eq!(irregularity(&f), Some(1.5));
+/// let planar = Features { shape_index: None, ..f };
+/// assert_eq!(irregularity(&planar), Some(2.0));
+/// ```
+pub fn irregularity(features: &Features) -> Option<f64> {
+    let s_t = features.tangent_entropy?;
+    let i = match features.shape_index {
+        Some(si) => si.abs() * (features.torsion_entropy? + s_t),
+        None => s_t,
+    };
+    i.is_finite().then_some(i)
+}
+
 /// Characterizes one closed contour (`contour[i]` to `contour[i+1]`, cyclic).
 ///
 /// ```

@@ -88,6 +88,11 @@ where
         .map_err(|e| anyhow::anyhow!("--{flag}: {e}"))
 }
 
+/// A named choice (`--estimator apen`), by the names of its JSON form.
+pub fn parse_choice<T: serde::de::DeserializeOwned>(flag: &str, value: &str) -> Result<T> {
+    lacuna::choice::parse(&format!("--{flag} value"), value).map_err(anyhow::Error::msg)
+}
+
 /// A number, or `off` for `None`.
 pub fn number_or_off(flag: &str, value: &str) -> Result<Option<f64>> {
     match value {

@@ -17,7 +17,8 @@ use lacuna::io::{DepthKind, SplitBy};
 use lacuna::{characterize, classify, detect, io};
 
 use super::{
-    dflt, dflt_opt, number_or_off, parse_flag, parse_numbers, parse_viewpoint, stage_args,
+    dflt, dflt_opt, number_or_off, parse_choice, parse_flag, parse_numbers, parse_viewpoint,
+    stage_args,
 };
 
 fn defaults() -> Config {
@@ -122,7 +123,7 @@ stage_args! {
         /// LAS].
         #[arg(long)]
         projection: Option<String> => |p, v|
-            p.triangulate.projection = Some(v.parse().map_err(anyhow::Error::msg)?),
+            p.triangulate.projection = Some(parse_choice("projection", &v)?),
 
         /// How the Delaunay triangulation is computed: `grid` (exact fast path: full
         /// pixel cells split directly, spade only around missing pixels; the same
@@ -130,7 +131,7 @@ stage_args! {
         /// organized views in the pixel projection, delaunay otherwise].
         #[arg(long, value_name = "grid|delaunay")]
         mesher: Option<String> => |p, v|
-            p.triangulate.mesher = Some(v.parse().map_err(anyhow::Error::msg)?),
+            p.triangulate.mesher = Some(parse_choice("mesher", &v)?),
 
         /// Local spacing h(v) is the k-th shortest incident Delaunay edge [default: 2
         /// for pixel grids, 3 for scattered PLY points (jittered samples), 6 for
@@ -180,7 +181,7 @@ stage_args! {
 
         #[arg(long, value_name = "uniform|gaussian",
               help = dflt("weights of the derivative fit", "uniform"))]
-        weights: Option<String> => |p, v| p.weights = parse_flag("weights", &v)?,
+        weights: Option<String> => |p, v| p.weights = parse_choice("weights", &v)?,
 
         #[arg(long,
               help = dflt("Gaussian weight sigma, fraction of the window's half arc length", defaults().characterize.weight_sigma))]
@@ -196,11 +197,11 @@ stage_args! {
 
         #[arg(long, value_name = "binned|apen|sampen",
               help = dflt("conditional-entropy estimator", "binned"))]
-        estimator: Option<String> => |p, v| p.estimator = parse_flag("estimator", &v)?,
+        estimator: Option<String> => |p, v| p.estimator = parse_choice("estimator", &v)?,
 
         #[arg(long, value_name = "mean_std|median_mad|rank",
               help = dflt("standardization before the estimator", "rank"))]
-        standardize: Option<String> => |p, v| p.standardize = parse_flag("standardize", &v)?,
+        standardize: Option<String> => |p, v| p.standardize = parse_choice("standardize", &v)?,
 
         #[arg(long, value_name = "FACTOR",
               help = dflt("context radius, in median contour spacings", defaults().characterize.context_radius_factor))]
@@ -243,7 +244,7 @@ stage_args! {
         /// `model`: the logistic classifier over paper features and physical cues;
         /// `paper`: the irregularity against --threshold [default: model].
         #[arg(long, value_name = "model|paper")]
-        profile: Option<String> => |p, v| p.profile = parse_flag("profile", &v)?,
+        profile: Option<String> => |p, v| p.profile = parse_choice("profile", &v)?,
 
         /// Model profile: artifact when the model's score exceeds this, as written
         /// by `calibrate --write-config` [default: the model's own threshold, 0.5

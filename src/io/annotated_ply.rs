@@ -82,9 +82,9 @@ fn hole_floats(h: &crate::outcome::HoleOutcome) -> [f32; 7] {
     [
         opt32(c.score),
         opt32(c.irregularity),
-        opt32(h.features.torsion_entropy),
-        opt32(h.features.tangent_entropy),
-        opt32(h.features.shape_index),
+        opt32(h.torsion_entropy),
+        opt32(h.tangent_entropy),
+        opt32(h.shape_index),
         h.hole.perimeter as f32,
         h.hole.area as f32,
     ]

@@ -4,9 +4,8 @@
 
 use serde::Serialize;
 
-use crate::classify::Class;
 use crate::config::Config;
-use crate::outcome::{ViewOutcome, ViewTimings};
+use crate::outcome::{Class, Contribution, FeatureValues, ViewOutcome, ViewTimings};
 use crate::view::{InputKind, P3, Projection};
 
 /// Border loops of a view.
@@ -51,9 +50,9 @@ pub struct HoleReport {
     pub contour: Vec<P3>,
     /// Every feature of the hole by name (null: not measurable), see
     /// `docs/ALGORITHM.md` "Physical cues".
-    pub features: crate::model::FeatureValues,
+    pub features: FeatureValues,
     /// The model's top contributing features (empty in the paper profile).
-    pub explanation: Vec<crate::model::Contribution>,
+    pub explanation: Vec<Contribution>,
     /// The contour's pixels `[u, v]`, for organized inputs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contour_pixels: Option<Vec<[u32; 2]>>,
@@ -137,9 +136,9 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
             reason: h.classification.reason.clone(),
             score: h.classification.score,
             irregularity: h.classification.irregularity,
-            torsion_entropy: h.features.torsion_entropy,
-            tangent_entropy: h.features.tangent_entropy,
-            shape_index: h.features.shape_index,
+            torsion_entropy: h.torsion_entropy,
+            tangent_entropy: h.tangent_entropy,
+            shape_index: h.shape_index,
             contour_points: h.hole.contour.len(),
             perimeter: h.hole.perimeter,
             area: h.hole.area,
@@ -151,7 +150,7 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
                 .iter()
                 .map(|&i| v.points[i as usize])
                 .collect(),
-            features: crate::model::feature_vector(&h.features),
+            features: h.features.clone(),
             explanation: h.classification.explanation.clone(),
             contour_pixels: pixels_of(&h.hole.contour),
         })

@@ -40,19 +40,6 @@ pub enum Mesher {
     Grid,
 }
 
-impl std::str::FromStr for Mesher {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "delaunay" => Ok(Mesher::Delaunay),
-            "grid" => Ok(Mesher::Grid),
-            other => Err(format!(
-                "unknown mesher '{other}' (expected grid or delaunay)"
-            )),
-        }
-    }
-}
-
 /// A triangle mesh over a view's points in the view's 2D domain.
 ///
 /// Invariants (checked by [`TriMesh::sanity_check`]): every triangle has three

@@ -10,7 +10,6 @@
 //! * [`Model::predict`]: artifact probability and the top contributions.
 //! * [`train`]: fitting a model on labeled reports (`lacuna train`).
 
-pub mod scenes;
 pub mod train;
 
 use std::sync::OnceLock;
@@ -18,8 +17,8 @@ use std::sync::OnceLock;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::characterize::Features;
-use crate::classify::irregularity;
+use crate::characterize::{Features, irregularity};
+pub use crate::outcome::{Contribution, FeatureValues};
 
 /// The model file format this build reads and writes.
 pub const FORMAT: &str = "lacuna-logistic-1";
@@ -64,33 +63,6 @@ pub const FEATURE_NAMES: [&str; 22] = [
 /// Features whose missing value means "no relation observed" and is filled with
 /// 0 rather than the training mean (no ray hit, no island).
 pub const ZERO_FILLED: [&str; 2] = ["median_range_diff", "island_range_diff"];
-
-/// Named feature values of one hole (`None`: not measurable), in
-/// [`FEATURE_NAMES`] order; serialized as a JSON object.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct FeatureValues(pub Vec<(&'static str, Option<f64>)>);
-
-impl FeatureValues {
-    /// The value of `name`, if present and finite.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        self.0
-            .iter()
-            .find(|(n, _)| *n == name)
-            .and_then(|(_, v)| *v)
-            .filter(|v| v.is_finite())
-    }
-}
-
-impl Serialize for FeatureValues {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeMap;
-        let mut m = s.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            m.serialize_entry(k, &v.filter(|x| x.is_finite()))?;
-        }
-        m.end()
-    }
-}
 
 /// The named features of a characterized hole.
 ///
@@ -238,17 +210,6 @@ pub enum ModelError {
         /// What went wrong.
         message: String,
     },
-}
-
-/// One feature's share in a decision.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Contribution {
-    /// Feature name.
-    pub feature: String,
-    /// Its value (null: missing, filled).
-    pub value: Option<f64>,
-    /// Coefficient times standardized value, in log-odds (positive: toward artifact).
-    pub contribution: f64,
 }
 
 /// A model's output for one hole.
@@ -405,29 +366,6 @@ pub fn sort_contributions(contributions: &mut [Contribution]) {
             .total_cmp(&a.contribution.abs())
             .then_with(|| a.feature.cmp(&b.feature))
     });
-}
-
-/// One line of `detect --explain` for a hole: class, score and contributions.
-pub fn explanation_line(
-    id: u32,
-    class: crate::classify::Class,
-    score: Option<f64>,
-    explanation: &[Contribution],
-) -> String {
-    let class = match class {
-        crate::classify::Class::Artifact => "artifact",
-        crate::classify::Class::Opening => "opening",
-        crate::classify::Class::Unclassified => "unclassified",
-    };
-    let score = score.map_or_else(|| "-".into(), |s| format!("{s:.3}"));
-    let parts: Vec<String> = explanation
-        .iter()
-        .map(|c| {
-            let v = c.value.map_or_else(|| "null".into(), |v| format!("{v:.4}"));
-            format!("{}={v} ({:+.2})", c.feature, c.contribution)
-        })
-        .collect();
-    format!("  hole {id}: {class} score {score}: {}", parts.join(", "))
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ pub mod font;
 pub mod overlay;
 pub mod plot;
 
-use crate::classify::Class;
+use crate::outcome::Class;
 
 /// An sRGB colour.
 pub type Rgb = [u8; 3];
@@ -49,15 +49,6 @@ pub fn class_colour(class: Class) -> Rgb {
         Class::Artifact => ARTIFACT,
         Class::Opening => OPENING,
         Class::Unclassified => UNCLASSIFIED,
-    }
-}
-
-/// The name of a class, as in the report.
-pub fn class_name(class: Class) -> &'static str {
-    match class {
-        Class::Artifact => "artifact",
-        Class::Opening => "opening",
-        Class::Unclassified => "unclassified",
     }
 }
 

@@ -28,15 +28,15 @@
 //! side (at least 1 pixel); contours are 1.5 units wide with a 0.75-unit halo, and
 //! text is 8 x 8 pixels times `round(1 unit)`, at least 2 (16-pixel glyphs).
 
-use crate::classify::Class;
 use crate::geom::{cross, dot, normalize as unit, sub};
 use crate::mesh::projection::{project, range_of};
+use crate::outcome::Class;
 use crate::outcome::ViewOutcome;
 use crate::view::{InputKind, P3, Projection};
 
 use super::canvas::{Canvas, Dash, RenderError};
 use super::font::{GLYPH, draw_text, text_width};
-use super::{BLACK, BORDER, Rgb, WHITE, class_colour, class_name};
+use super::{BLACK, BORDER, Rgb, WHITE, class_colour};
 
 /// Sizes of the overlay. `Default` gives the shipped values.
 #[derive(Debug, Clone, PartialEq)]
@@ -580,7 +580,7 @@ fn legend_items(o: &ViewOutcome, p: &Params, width: u32, scale: u32) -> Vec<Item
             .count();
         items.push(Item {
             swatch: Some((class_colour(class), BLACK, false)),
-            text: format!("{} {n}", class_name(class)),
+            text: format!("{} {n}", class.name()),
         });
     }
     items.push(Item {

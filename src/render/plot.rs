@@ -13,9 +13,9 @@
 use std::fmt::Write;
 
 use crate::calibrate::LabeledScore;
-use crate::classify::Class;
+use crate::outcome::Class;
 
-use super::{BLACK, class_colour, class_name, hex};
+use super::{BLACK, class_colour, hex};
 
 /// One hole of the plot.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +102,7 @@ fn mark(role: &str, class: Class, x: f64, y: f64, extra: &str) -> String {
         "fill=\"{fill}\" stroke=\"{}\" stroke-width=\"0.8\"",
         hex(BLACK)
     );
-    let name = class_name(class);
+    let name = class.name();
     match class {
         Class::Artifact => format!(
             "<circle class=\"{role} {name}\" cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"5.5\" {style}>{extra}</circle>"
@@ -190,7 +190,7 @@ pub fn irregularity_svg(points: &[PlotPoint], threshold: f64, title: &str) -> St
             s,
             "<text x=\"{:.1}\" y=\"60\" font-size=\"14\">{} ({count})</text>",
             lx + 18.0,
-            class_name(c)
+            c.name()
         );
         lx += 150.0;
     }
@@ -261,7 +261,7 @@ pub fn irregularity_svg(points: &[PlotPoint], threshold: f64, title: &str) -> St
             s,
             "<text x=\"{mid:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\" fill=\"#444444\">{}</text>",
             HEIGHT - BOTTOM + 12.0 + 0.0,
-            class_name(c)
+            c.name()
         );
         start += count;
     }
@@ -275,8 +275,8 @@ pub fn irregularity_svg(points: &[PlotPoint], threshold: f64, title: &str) -> St
     }
     for (i, p) in shown.iter().enumerate() {
         let tip = match &p.label {
-            Some(l) => format!("{}: {} {}", esc(l), class_name(p.class), num(p.value)),
-            None => format!("{} {}", class_name(p.class), num(p.value)),
+            Some(l) => format!("{}: {} {}", esc(l), p.class.name(), num(p.value)),
+            None => format!("{} {}", p.class.name(), num(p.value)),
         };
         let _ = writeln!(
             s,

@@ -9,6 +9,8 @@
 //! cutouts and material patches. Hits inside a cutout are reported as portal
 //! crossings (`cutout = Some(k)`), so the sensor knows what a ray sees *through*.
 
+pub use crate::geom::{cross, dot, sub};
+
 /// A 3D vector.
 pub type V3 = [f64; 3];
 
@@ -16,25 +18,9 @@ pub type V3 = [f64; 3];
 pub fn add(a: V3, b: V3) -> V3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
-/// `a - b`.
-pub fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
 /// `s a`.
 pub fn scale(a: V3, s: f64) -> V3 {
     [a[0] * s, a[1] * s, a[2] * s]
-}
-/// Dot product.
-pub fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-/// Cross product.
-pub fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 /// `a / |a|` (`a` itself when it is zero).
 pub fn normalize(a: V3) -> V3 {
