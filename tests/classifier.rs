@@ -6,7 +6,7 @@ use lacuna::io::{Input, ReadParams, read_views};
 use lacuna::model::{FEATURE_NAMES, Model};
 use lacuna::stages::process_view;
 use lacuna::synth::fixtures::TwoPlanes;
-use lacuna::synth::raycast::{Cutout, Frame, Placed, Shape};
+use lacuna::synth::raycast::{Cutout, Frame, Shape};
 use lacuna::synth::scene::{Object, Scene, Sensor, wall};
 use lacuna::synth::scene_files;
 use lacuna::view::{InputKind, Intrinsics, RangeView, ViewBuilder};
@@ -64,14 +64,6 @@ fn scanned(scene: &Scene) -> RangeView {
     views.remove(0)
 }
 
-fn object(name: &str, shape: Shape, frame: Frame) -> Object {
-    Object {
-        name: name.into(),
-        placed: Placed { shape, frame },
-        patches: Vec::new(),
-    }
-}
-
 #[test]
 fn scanned_scenes_separate_by_depth_relation() {
     // `lacuna synth`'s scanner (projector beside the camera, noise, quantization):
@@ -83,14 +75,14 @@ fn scanned_scenes_separate_by_depth_relation() {
         projector: Some([0.08, 0.0, 0.0]),
         ..Sensor::default()
     };
-    let boxed = object(
+    let boxed = Object::new(
         "box",
         Shape::Cuboid {
             half: [0.3, 0.3, 0.1],
         },
         Frame::new([0.0, 0.0, 2.0], 0.0, 0.0, 0.0),
     );
-    let plate = object(
+    let plate = Object::new(
         "plate",
         Shape::Plate {
             half: [1.5, 1.2],
@@ -219,19 +211,21 @@ fn train_on_a_few_synth_scenes_writes_a_model_that_detect_uses() {
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(table.contains("0.5000 (report"), "{table}");
 
+    let train = |out: &str, extra: &[&str]| {
+        let mut args = vec!["train", "--data", &reports];
+        args.extend(extra);
+        args.extend([
+            "--features",
+            "nearer_share,farther_share,angular_area",
+            "-o",
+            out,
+        ]);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        o
+    };
     let model = p("model.json");
-    let o = run(&[
-        "train",
-        "--data",
-        &reports,
-        "--test",
-        &reports,
-        "--features",
-        "nearer_share,farther_share,angular_area",
-        "-o",
-        &model,
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = train(&model, &["--test", &reports]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
         out.contains("training: ") && out.contains("nearer_share"),
@@ -244,16 +238,7 @@ fn train_on_a_few_synth_scenes_writes_a_model_that_detect_uses() {
     assert_eq!(m.training.data, [reports.as_str()]);
     // Training is deterministic.
     let again = p("again.json");
-    let o = run(&[
-        "train",
-        "--data",
-        &reports,
-        "--features",
-        "nearer_share,farther_share,angular_area",
-        "-o",
-        &again,
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    train(&again, &[]);
     assert_eq!(
         std::fs::read(&model).unwrap(),
         std::fs::read(&again).unwrap()

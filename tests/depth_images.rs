@@ -270,17 +270,7 @@ fn png_hostile_header_is_refused_before_allocating() {
 
 #[test]
 fn png_hostile_header_stays_within_1gib() {
-    let exe = std::env::current_exe().expect("test binary");
-    let out = std::process::Command::new("sh")
-        .arg("-c")
-        .arg(
-            "ulimit -v 1048576 && exec \"$0\" --exact child_hostile_png --ignored --test-threads=1",
-        )
-        .arg(exe)
-        .output()
-        .expect("spawn child");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success() && text.contains("1 passed"), "{text}");
+    common::run_ignored_test("child_hostile_png", None, Some(1 << 20));
 }
 
 #[test]

@@ -177,8 +177,7 @@ fn run_block(b: &Block, failures: &mut Vec<String>) -> String {
     copy_dir(&root().join("data"), &dir.path().join("data"));
     copy_dir(&root().join("docs"), &dir.path().join("docs"));
     let before = snapshot(dir.path());
-    let bin_dir = Path::new(env!("CARGO_BIN_EXE_lacuna")).parent().unwrap();
-    let path = std::env::join_paths(std::iter::once(bin_dir.to_path_buf()).chain(
+    let path = std::env::join_paths(std::iter::once(common::bin_dir().to_path_buf()).chain(
         std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()),
     ))
     .unwrap();

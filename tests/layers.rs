@@ -2,7 +2,8 @@
 //! writers and the outcome depend on plain data only, `model` does not import
 //! `classify` (no cycle), `characterize` knows `view` and `geom` only, nothing in
 //! the library depends on `pipeline`, and the library never sees clap. Code after
-//! `#[cfg(test)]` and comments do not count.
+//! `#[cfg(test)]` and comments do not count. And the integration tests run binaries
+//! through `tests/common/mod.rs` only.
 
 use std::path::{Path, PathBuf};
 
@@ -134,5 +135,24 @@ fn nothing_in_the_library_depends_on_the_pipeline_or_on_clap() {
         }
         let text = std::fs::read_to_string(&f).unwrap();
         assert!(!text.contains("clap::"), "{rel} uses clap");
+    }
+}
+
+#[test]
+fn integration_tests_run_binaries_through_the_common_module() {
+    let tests = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests");
+    for e in std::fs::read_dir(&tests).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "rs") || p.ends_with("layers.rs") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        for spawn in ["CARGO_BIN_EXE", "current_exe()"] {
+            assert!(
+                !text.contains(spawn),
+                "{}: uses {spawn}; use tests/common/mod.rs (run, run_with_stdin, run_ignored_test)",
+                p.display()
+            );
+        }
     }
 }

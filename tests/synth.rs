@@ -2,7 +2,7 @@
 //! generator's determinism and class mix.
 
 use lacuna::synth::labels::{Region, decode_pgm};
-use lacuna::synth::raycast::{Cutout, Frame, Placed, Shape};
+use lacuna::synth::raycast::{Cutout, Frame, Shape};
 use lacuna::synth::scene::{
     Dropouts, Object, ObjectSet, ProjectorSide, Scene, Sensor, Variant, mesh_object, random_scene,
     random_scene_with, wall,
@@ -13,17 +13,9 @@ fn holes(regions: &[Region]) -> Vec<&Region> {
     regions.iter().filter(|r| !r.border).collect()
 }
 
-fn object(name: &str, shape: Shape, frame: Frame) -> Object {
-    Object {
-        name: name.into(),
-        placed: Placed { shape, frame },
-        patches: Vec::new(),
-    }
-}
-
 #[test]
 fn plate_with_one_round_opening_and_nothing_behind_has_exactly_one_opening() {
-    let plate = object(
+    let plate = Object::new(
         "plate",
         Shape::Plate {
             half: [0.5, 0.4],
@@ -62,7 +54,7 @@ fn plate_with_one_round_opening_and_nothing_behind_has_exactly_one_opening() {
 #[test]
 fn box_before_a_wall_casts_one_shadow_away_from_the_projector() {
     for side in [1.0, -1.0] {
-        let boxed = object(
+        let boxed = Object::new(
             "box",
             Shape::Cuboid {
                 half: [0.3, 0.3, 0.1],

@@ -87,6 +87,17 @@ pub struct Object {
     pub patches: Vec<Patch>,
 }
 
+impl Object {
+    /// `shape` placed at `frame`, named `name`, without material patches.
+    pub fn new(name: &str, shape: Shape, frame: Frame) -> Object {
+        Object {
+            name: name.into(),
+            placed: Placed { shape, frame },
+            patches: Vec::new(),
+        }
+    }
+}
+
 /// Sensor settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sensor {

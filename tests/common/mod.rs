@@ -23,6 +23,13 @@ pub fn lacuna() -> Command {
     c
 }
 
+/// The folder holding the `lacuna` binary (to put on `PATH`).
+pub fn bin_dir() -> &'static Path {
+    Path::new(env!("CARGO_BIN_EXE_lacuna"))
+        .parent()
+        .expect("the binary is in a folder")
+}
+
 /// Runs `lacuna ARGS`, whatever its exit status.
 pub fn run(args: &[&str]) -> Output {
     lacuna().args(args).output().expect("the binary runs")
