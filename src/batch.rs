@@ -6,7 +6,8 @@
 //! Rules, applied to each argument and to each line of a list file:
 //! * `-` is standard input (a PLY stream);
 //! * an existing folder stands for the files directly inside it whose extension is
-//!   `ply`, `exr`, `las`, `laz` or `png` (any case), sorted by name; folders are
+//!   `ply`, `exr`, `las`, `laz`, `png`, `pgm`, `tif`, `tiff` or `npy` (any
+//!   case), sorted by name; folders are
 //!   not descended into. A `png` is taken only when its header says 16-bit
 //!   grayscale, so the colour frames that datasets keep beside their depth
 //!   frames are skipped (a colour PNG named explicitly is still an error);
@@ -26,7 +27,9 @@ use thiserror::Error;
 use crate::io::Input;
 
 /// File extensions a folder is searched for.
-pub const EXTENSIONS: [&str; 5] = ["ply", "exr", "las", "laz", "png"];
+pub const EXTENSIONS: [&str; 9] = [
+    "ply", "exr", "las", "laz", "png", "pgm", "tif", "tiff", "npy",
+];
 
 /// One part of a batch split `count` ways: the inputs at positions `i` with
 /// `i % count == index - 1`.

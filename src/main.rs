@@ -22,7 +22,7 @@ struct Cli {
 /// Every subcommand accepts negative numbers as values (`--threshold -0.99`).
 #[derive(Subcommand)]
 enum Command {
-    /// Detect and classify the holes of range views (PLY, EXR, 16-bit PNG depth images, LAS/LAZ).
+    /// Detect and classify the holes of range views (PLY, LAS/LAZ, depth images: EXR, PNG, PGM, TIFF, .npy).
     #[command(allow_negative_numbers = true)]
     Detect(Box<cli::detect::DetectArgs>),
     /// Choose the class threshold from JSON reports and a labels file.

@@ -3,7 +3,8 @@
 //! A [`RangeView`] is the set of points seen from one sensor position, in the
 //! input's own frame, with the structure the input carried:
 //!
-//! * an organized [`Grid`] (EXR depth maps, Stanford `range_grid` PLY): each point
+//! * an organized [`Grid`] (depth images: EXR, PNG, PGM, TIFF, `.npy`; Stanford
+//!   `range_grid` PLY): each point
 //!   knows its pixel `(u, v)`;
 //! * scattered points (PLY without faces, LAS/LAZ): no structure;
 //! * a range mesh (PLY with faces): triangles over the points.
@@ -26,6 +27,12 @@ pub enum InputKind {
     Exr,
     /// 16-bit PNG depth image (organized, pinhole intrinsics).
     Png,
+    /// 16-bit PGM depth image (organized, pinhole intrinsics).
+    Pgm,
+    /// 16-bit integer or 32-bit float TIFF depth image (organized, pinhole intrinsics).
+    Tiff,
+    /// NumPy `.npy` depth array (organized, pinhole intrinsics).
+    Npy,
     /// PLY with a Stanford `range_grid` element (organized).
     PlyGrid,
     /// PLY vertices only (scattered range points).
@@ -40,7 +47,12 @@ impl InputKind {
     /// The triangulation domain used when `--projection` is not given.
     pub fn default_projection(self) -> Projection {
         match self {
-            InputKind::Exr | InputKind::Png | InputKind::PlyGrid => Projection::Pixel,
+            InputKind::Exr
+            | InputKind::Png
+            | InputKind::Pgm
+            | InputKind::Tiff
+            | InputKind::Npy
+            | InputKind::PlyGrid => Projection::Pixel,
             InputKind::PlyPoints | InputKind::PlyMesh => Projection::Perspective,
             InputKind::Las => Projection::Xy,
         }
@@ -145,6 +157,9 @@ pub struct RangeView {
     pub invalid: usize,
     /// Mesh faces dropped because they used an invalid vertex or were degenerate.
     pub dropped_faces: usize,
+    /// For depth images: the raw samples as read and how they were laid out and
+    /// decoded, so that a repaired image can be written in the input's own form.
+    pub depth: Option<std::sync::Arc<crate::io::depth::DepthSource>>,
 }
 
 /// Why a set of points cannot form a [`RangeView`].
@@ -213,6 +228,7 @@ pub struct ViewBuilder {
     dropped_faces: usize,
     name: Option<String>,
     intrinsics: Option<Intrinsics>,
+    depth: Option<std::sync::Arc<crate::io::depth::DepthSource>>,
     viewpoint_known: bool,
 }
 
@@ -235,6 +251,7 @@ impl ViewBuilder {
             name: None,
             intrinsics: None,
             viewpoint_known: true,
+            depth: None,
         }
     }
 
@@ -280,6 +297,15 @@ impl ViewBuilder {
     /// Sets the pinhole intrinsics.
     pub fn intrinsics(&mut self, k: Intrinsics) -> &mut Self {
         self.intrinsics = Some(k);
+        self
+    }
+
+    /// Attaches the raw depth image a depth-image view was made from.
+    pub fn depth_source(
+        &mut self,
+        source: std::sync::Arc<crate::io::depth::DepthSource>,
+    ) -> &mut Self {
+        self.depth = Some(source);
         self
     }
 
@@ -428,6 +454,7 @@ impl ViewBuilder {
             intrinsics: self.intrinsics,
             invalid: self.invalid,
             dropped_faces: self.dropped_faces,
+            depth: self.depth,
         })
     }
 }

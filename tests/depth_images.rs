@@ -287,6 +287,248 @@ fn format_is_told_by_magic_not_name() {
     assert_eq!(v[0].kind, InputKind::Png);
 }
 
+// ---------------------------------------------------------------- PGM, TIFF, NPY
+
+/// A raw PGM of the generated image, either byte order.
+fn pgm16(little: bool) -> Vec<u8> {
+    let mut b = format!("P5\n# depth\n{W} {H}\n65535\n").into_bytes();
+    for r in raw_image() {
+        b.extend_from_slice(&if little {
+            r.to_le_bytes()
+        } else {
+            r.to_be_bytes()
+        });
+    }
+    b
+}
+
+#[test]
+fn pgm_both_byte_orders_read_the_same_depths() {
+    let k = Intrinsics::from_hfov(W, H, 60.0);
+    let p = ReadParams {
+        invalid: vec![65535.0],
+        ..ReadParams::default()
+    };
+    for little in [false, true] {
+        let v = one(&pgm16(little), &p);
+        assert_eq!(v.kind, InputKind::Pgm);
+        assert_points(&v, k, |r| {
+            (r != 0 && r != 65535).then(|| f64::from(r) / 1000.0)
+        });
+        let layout = &v.depth.as_ref().unwrap().layout;
+        assert!(
+            matches!(layout, lacuna::io::depth::Layout::Pgm { little_endian, detected: true, .. } if *little_endian == little),
+            "{layout:?}"
+        );
+    }
+    // forced the wrong way round, the samples are byte-swapped
+    let p = ReadParams {
+        byte_order: Some(lacuna::io::depth::ByteOrder::Big),
+        ..ReadParams::default()
+    };
+    let v = one(&pgm16(true), &p);
+    let g = v.grid.as_ref().unwrap();
+    let i = g.pixels.iter().position(|&px| px == [2, 0]).unwrap();
+    let z = v.points[i][2];
+    assert_eq!(z, f64::from(raw_at(2, 0).swap_bytes()) / 1000.0);
+}
+
+#[test]
+fn pgm_plain_ascii_and_bad_files() {
+    let mut text = format!("P2\n{W} {H}\n65535\n");
+    for r in raw_image() {
+        text += &format!("{r}\n");
+    }
+    let v = one(text.as_bytes(), &ReadParams::default());
+    assert_points(&v, Intrinsics::from_hfov(W, H, 60.0), |r| {
+        (r != 0).then(|| f64::from(r) / 1000.0)
+    });
+    let e = err_line(&pgm16(false)[..60], &ReadParams::default());
+    assert!(
+        e.contains(": PGM: 8x6 16-bit samples need 96 bytes, the file holds"),
+        "{e}"
+    );
+    let e = err_line(b"P5\n4 4\n255\n0123456789abcdef", &ReadParams::default());
+    assert!(
+        e.contains("8-bit PGM (maxval 255) cannot hold depth"),
+        "{e}"
+    );
+    let e = err_line(
+        b"P5\n1000000 1000000\n65535\n\0\0\0\0",
+        &ReadParams::default(),
+    );
+    assert!(
+        e.contains("need 2000000000000 bytes, the file holds 4"),
+        "{e}"
+    );
+}
+
+fn tiff_bytes<C: tiff::encoder::colortype::ColorType>(data: &[C::Inner]) -> Vec<u8>
+where
+    [C::Inner]: tiff::encoder::TiffValue,
+{
+    let mut out = std::io::Cursor::new(Vec::new());
+    tiff::encoder::TiffEncoder::new(&mut out)
+        .unwrap()
+        .write_image::<C>(W, H, data)
+        .unwrap();
+    out.into_inner()
+}
+
+#[test]
+fn tiff_u16_millimetres_and_f32_metres() {
+    let k = Intrinsics::from_hfov(W, H, 60.0);
+    let v = one(
+        &tiff_bytes::<tiff::encoder::colortype::Gray16>(&raw_image()),
+        &ReadParams::default(),
+    );
+    assert_eq!(v.kind, InputKind::Tiff);
+    assert_points(&v, k, |r| (r != 0).then(|| f64::from(r) / 1000.0));
+    // float metres: 65535 -> NaN, the rest raw / 1000 as f32
+    let f: Vec<f32> = raw_image()
+        .iter()
+        .map(|&r| {
+            if r == 65535 {
+                f32::NAN
+            } else {
+                f32::from(r) / 1000.0
+            }
+        })
+        .collect();
+    let v = one(
+        &tiff_bytes::<tiff::encoder::colortype::Gray32Float>(&f),
+        &ReadParams::default(),
+    );
+    assert_points(&v, k, |r| {
+        (r != 0 && r != 65535).then(|| f64::from(f32::from(r) / 1000.0))
+    });
+    // an RGB TIFF says what it is
+    let rgb = {
+        let mut out = std::io::Cursor::new(Vec::new());
+        tiff::encoder::TiffEncoder::new(&mut out)
+            .unwrap()
+            .write_image::<tiff::encoder::colortype::RGB8>(2, 2, &[0u8; 12])
+            .unwrap();
+        out.into_inner()
+    };
+    let e = err_line(&rgb, &ReadParams::default());
+    assert!(e.contains(": TIFF: RGB(8) image, not a depth image"), "{e}");
+}
+
+#[test]
+fn tiff_hostile_dimensions_are_refused() {
+    // the tag values of ImageWidth (256) and ImageLength (257) set to 2^31
+    let mut b = tiff_bytes::<tiff::encoder::colortype::Gray16>(&raw_image());
+    let ifd = u32::from_le_bytes([b[4], b[5], b[6], b[7]]) as usize;
+    let entries = u16::from_le_bytes([b[ifd], b[ifd + 1]]) as usize;
+    for i in 0..entries {
+        let e = ifd + 2 + 12 * i;
+        let tag = u16::from_le_bytes([b[e], b[e + 1]]);
+        let typ = u16::from_le_bytes([b[e + 2], b[e + 3]]);
+        if tag == 256 || tag == 257 {
+            assert_eq!(typ, 4, "LONG");
+            b[e + 8..e + 12].copy_from_slice(&(1u32 << 31).to_le_bytes());
+        }
+    }
+    let e = err_line(&b, &ReadParams::default());
+    assert!(e.contains(": TIFF: "), "{e}");
+    assert!(!e.contains("panicked"));
+}
+
+/// An `.npy` file written by hand (version 1.0 header, padded to 64 bytes).
+fn npy(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
+    let dict = format!(
+        "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape}, }}",
+        if fortran { "True" } else { "False" }
+    );
+    let mut header = dict.into_bytes();
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(b' ');
+    }
+    header.push(b'\n');
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    b.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    b.extend_from_slice(&header);
+    b.extend_from_slice(data);
+    b
+}
+
+#[test]
+fn npy_every_dtype_and_order() {
+    let k = Intrinsics::from_hfov(W, H, 60.0);
+    let shape = format!("({H}, {W})");
+    let raw = raw_image();
+    let le: Vec<u8> = raw.iter().flat_map(|r| r.to_le_bytes()).collect();
+    let mm = |r: u16| (r != 0).then(|| f64::from(r) / 1000.0);
+    let v = one(&npy("<u2", false, &shape, &le), &ReadParams::default());
+    assert_eq!(v.kind, InputKind::Npy);
+    assert_points(&v, k, mm);
+    // big-endian, and (H, W, 1)
+    let be: Vec<u8> = raw.iter().flat_map(|r| r.to_be_bytes()).collect();
+    assert_points(
+        &one(
+            &npy(">u2", false, &format!("({H}, {W}, 1)"), &be),
+            &ReadParams::default(),
+        ),
+        k,
+        mm,
+    );
+    // Fortran order: column by column
+    let cols: Vec<u8> = (0..W)
+        .flat_map(|u| (0..H).map(move |v| raw_at(u, v)))
+        .flat_map(|r| r.to_le_bytes())
+        .collect();
+    assert_points(
+        &one(&npy("<u2", true, &shape, &cols), &ReadParams::default()),
+        k,
+        mm,
+    );
+    // float32 and float64 metres
+    let m = |r: u16| (r != 0).then(|| f64::from(r) / 1000.0);
+    let f4: Vec<u8> = raw
+        .iter()
+        .flat_map(|&r| (f32::from(r) / 1000.0).to_le_bytes())
+        .collect();
+    assert_points(
+        &one(&npy("<f4", false, &shape, &f4), &ReadParams::default()),
+        k,
+        |r| m(r).map(|_| f64::from(f32::from(r) / 1000.0)),
+    );
+    let f8: Vec<u8> = raw
+        .iter()
+        .flat_map(|&r| (f64::from(r) / 1000.0).to_be_bytes())
+        .collect();
+    assert_points(
+        &one(&npy(">f8", false, &shape, &f8), &ReadParams::default()),
+        k,
+        m,
+    );
+}
+
+#[test]
+fn npy_bad_and_hostile_headers() {
+    let e = err_line(
+        &npy("<u2", false, "(1073741824, 1073741824)", &[0; 8]),
+        &ReadParams::default(),
+    );
+    assert!(e.contains(": NPY: shape [1073741824, 1073741824] of <u2 needs 2305843009213693952 data bytes, the file holds 8"), "{e}");
+    let e = err_line(
+        &npy("<i4", false, "(2, 2)", &[0; 16]),
+        &ReadParams::default(),
+    );
+    assert!(e.contains("dtype <i4; depth arrays are uint16"), "{e}");
+    let e = err_line(
+        &npy("<u2", false, "(2, 2, 3)", &[0; 24]),
+        &ReadParams::default(),
+    );
+    assert!(
+        e.contains("shape [2, 2, 3]; a depth array is (H, W)"),
+        "{e}"
+    );
+    let e = err_line(b"\x93NUMPY\x01\x00\xff\xff{'descr'", &ReadParams::default());
+    assert!(e.contains(": NPY: bad header"), "{e}");
+}
+
 // ---------------------------------------------------------------- known formats lacuna does not read
 
 #[test]
@@ -324,7 +566,9 @@ fn unsupported_known_formats_say_what_to_do() {
     }
     let e = err_line(b"hello world\n", &p);
     assert!(
-        e.ends_with(": unknown format (expected PLY, EXR, 16-bit PNG or LAS/LAZ)"),
+        e.ends_with(
+            ": unknown format (expected PLY, LAS/LAZ, or a depth image: EXR, 16-bit PNG, PGM, TIFF, .npy)"
+        ),
         "{e}"
     );
 }
@@ -522,6 +766,12 @@ fn every_real_frame_reads_with_the_sources_ranges() {
             Some((0.96, 2.70)),
             Some(13.0),
         ),
+        (
+            o3d.join("NYU_depth.pgm"),
+            sensor(Sensor::NyuRaw),
+            Some((1.39, 6.69)),
+            Some(7.2),
+        ),
     ];
     let frames = real.join("multiview/7scenes_tsdf_fusion/frames");
     let mut seven: Vec<_> = std::fs::read_dir(&frames)
@@ -551,6 +801,18 @@ fn every_real_frame_reads_with_the_sources_ranges() {
             sensor: None,
             ..params.clone()
         };
+        if file.extension().is_some_and(|e| e == "pgm") {
+            let layout = &v.depth.as_ref().unwrap().layout;
+            println!("  layout {layout:?}");
+            assert!(matches!(
+                layout,
+                lacuna::io::depth::Layout::Pgm {
+                    little_endian: true,
+                    detected: true,
+                    ..
+                }
+            ));
+        }
         let saturated =
             v.invalid - read_views(&Input::Path(file.clone()), &plain).unwrap()[0].invalid;
         let g = v.grid.as_ref().unwrap();
@@ -560,7 +822,7 @@ fn every_real_frame_reads_with_the_sources_ranges() {
         let zmax = z.fold(0.0, f64::max);
         let pct = 100.0 * v.invalid as f64 / n as f64;
         println!(
-            "{} | {}x{} | valid {} invalid {} ({pct:.2} %, {saturated} of them 65535) | {zmin:.3}-{zmax:.3} m",
+            "{} | {}x{} | valid {} invalid {} ({pct:.2} %, {saturated} by the preset) | {zmin:.3}-{zmax:.3} m",
             file.file_name().unwrap().to_string_lossy(),
             g.width,
             g.height,
@@ -699,5 +961,45 @@ fn cli_folder_takes_depth_pngs_and_skips_colour_frames() {
         stderr(&o).contains("PNG: 8-bit RGB image, not a depth image"),
         "{}",
         stderr(&o)
+    );
+}
+
+#[test]
+fn cli_report_records_how_a_depth_image_was_decoded() {
+    let dir = common::tempdir();
+    // a smooth little-endian PGM: 16 x 12 pixels of 1200-1300 mm
+    let mut b = b"P5\n16 12\n65535\n".to_vec();
+    for v in 0..12u16 {
+        for u in 0..16u16 {
+            b.extend_from_slice(&(1200 + 5 * u + 3 * v).to_le_bytes());
+        }
+    }
+    let f = write(dir.path(), "nyu_like.pgm", b);
+    let out = run_ok(&["detect", common::s(&f), "--report", "-", "--no-timings"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let view = &v["views"][0];
+    assert_eq!(view["kind"], "pgm");
+    assert_eq!(
+        view["depth_image"],
+        serde_json::json!({"format": "pgm", "maxval": 65535, "little_endian": true,
+            "detected": true, "ascii": false, "sample": "uint16", "scale": 1000.0,
+            "sensor": null, "invalid": []})
+    );
+    // forced, no detection
+    let out = run_ok(&[
+        "detect",
+        common::s(&f),
+        "--byte-order",
+        "little",
+        "--report",
+        "-",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(v["views"][0]["depth_image"]["detected"], false);
+    assert_eq!(v["params"]["read"]["byte_order"], "little");
+    let o = run(&["detect", common::s(&f), "--byte-order", "middle"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--byte-order: unknown byte order 'middle' (expected big or little)")
     );
 }

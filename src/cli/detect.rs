@@ -15,10 +15,10 @@ use super::params::ParamArgs;
 /// The arguments of `lacuna detect`.
 #[derive(Args, Debug, Clone)]
 pub struct DetectArgs {
-    /// Inputs: PLY (points, range_grid or mesh), depth images (EXR, 16-bit PNG),
-    /// LAS/LAZ files; folders (their .ply .exr .png .las .laz files; only the
-    /// 16-bit grayscale PNGs); glob patterns; `-` reads one file from standard
-    /// input.
+    /// Inputs: PLY (points, range_grid or mesh), depth images (EXR, 16-bit PNG,
+    /// PGM, TIFF, .npy), LAS/LAZ files; folders (their .ply .exr .png .pgm .tif
+    /// .tiff .npy .las .laz files; only the 16-bit grayscale PNGs); glob
+    /// patterns; `-` reads one file from standard input.
     #[arg(value_name = "INPUT")]
     pub inputs: Vec<String>,
 

@@ -65,6 +65,11 @@ stage_args! {
         #[arg(long, value_name = "V[,V...]")]
         invalid: Option<String> => |p, v| p.invalid = parse_numbers("invalid", &v)?,
 
+        /// 16-bit PGM byte order: big (the netpbm spec) or little (NYU Depth V2)
+        /// [default: detected from the data].
+        #[arg(long, value_name = "big|little")]
+        byte_order: Option<String> => |p, v| p.byte_order = Some(parse_flag("byte-order", &v)?),
+
         /// Depth images: intrinsics file: Open3D PinholeCameraIntrinsic JSON, ROS
         /// camera_info YAML, COLMAP cameras.txt (PINHOLE, SIMPLE_PINHOLE) or a plain
         /// 3x3 matrix; --fx --fy --cx --cy override its values [default: none].

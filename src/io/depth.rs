@@ -103,8 +103,31 @@ impl std::str::FromStr for Sensor {
     }
 }
 
+/// Byte order of 16-bit samples where a format leaves it open in practice (PGM).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ByteOrder {
+    /// Most significant byte first (the netpbm spec).
+    Big,
+    /// Least significant byte first.
+    Little,
+}
+
+impl std::str::FromStr for ByteOrder {
+    type Err = String;
+    fn from_str(s: &str) -> Result<ByteOrder, String> {
+        match s {
+            "big" => Ok(ByteOrder::Big),
+            "little" => Ok(ByteOrder::Little),
+            other => Err(format!(
+                "unknown byte order '{other}' (expected big or little)"
+            )),
+        }
+    }
+}
+
 /// The raw samples of a depth image, as stored in the file.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub enum Samples {
     /// 16-bit unsigned integers (PNG, PGM, TIFF, `.npy` `<u2`).
     U16(Vec<u16>),
@@ -112,6 +135,12 @@ pub enum Samples {
     F32(Vec<f32>),
     /// 64-bit floats (`.npy` `<f8`).
     F64(Vec<f64>),
+}
+
+impl std::fmt::Debug for Samples {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}[{}]", self.type_name(), self.len())
+    }
 }
 
 impl Samples {
@@ -165,8 +194,55 @@ pub struct DepthImage {
     pub samples: Samples,
 }
 
-/// How raw values become metres ([`DepthDecoding::new`] resolves the presets).
+/// How a depth image was stored: what a writer needs to write a repaired image
+/// in the input's own form.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "format", rename_all = "snake_case")]
+pub enum Layout {
+    /// 16-bit grayscale PNG.
+    Png,
+    /// 16-bit PGM.
+    Pgm {
+        /// The header's maximum value.
+        maxval: u16,
+        /// Samples stored little-endian (against the netpbm spec; NYU Depth V2).
+        little_endian: bool,
+        /// Whether the byte order was detected from the data (not given).
+        detected: bool,
+        /// Plain (ascii, `P2`) rather than raw (`P5`).
+        ascii: bool,
+    },
+    /// TIFF, first image of the file.
+    Tiff,
+    /// NumPy `.npy`.
+    Npy {
+        /// The dtype as in the header (`<u2`, `<f4`, `>f8`...).
+        descr: String,
+        /// Column-major storage.
+        fortran_order: bool,
+    },
+    /// OpenEXR: the part and channel the depth came from.
+    Exr {
+        /// Part index.
+        part: usize,
+        /// Channel name.
+        channel: String,
+    },
+}
+
+/// A depth image as read: raw samples, layout, and the decoding in force.
 #[derive(Debug, Clone, PartialEq)]
+pub struct DepthSource {
+    /// The raw samples.
+    pub image: DepthImage,
+    /// How they were stored.
+    pub layout: Layout,
+    /// How they were turned into metres.
+    pub decoding: DepthDecoding,
+}
+
+/// How raw values become metres ([`DepthDecoding::new`] resolves the presets).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DepthDecoding {
     /// metres = (rotated) value / scale; unused for `nyu-raw`.
     pub scale: f64,
@@ -268,11 +344,13 @@ pub(super) fn check_camera_size(
     Ok(())
 }
 
-/// Turns a decoded depth image into its organized view (module docs).
+/// Turns a decoded depth image into its organized view (module docs); the view
+/// keeps the raw image ([`RangeView::depth`]).
 pub fn to_view(
     name: &str,
     kind: InputKind,
-    image: &DepthImage,
+    image: DepthImage,
+    layout: Layout,
     params: &ReadParams,
 ) -> Result<RangeView, ReadError> {
     let params = &params.with_intrinsics_loaded(name)?;
@@ -300,6 +378,11 @@ pub fn to_view(
             b.push_pixel(p, u as u32, v as u32);
         }
     }
+    b.depth_source(std::sync::Arc::new(DepthSource {
+        image,
+        layout,
+        decoding,
+    }));
     b.finish().map_err(|source| ReadError::View {
         path: name.to_string(),
         source,

@@ -23,9 +23,9 @@ use ::exr::meta::attribute::SampleType;
 use ::exr::meta::header::Header;
 use ::exr::prelude::f16;
 
-use super::depth::{DepthDecoding, check_camera_size, view_intrinsics};
-use super::{DepthKind, ReadError, ReadParams, one_line};
-use crate::view::{InputKind, RangeView, ViewBuilder};
+use super::depth::{self, DepthImage, Layout, Samples};
+use super::{ReadError, ReadParams, one_line};
+use crate::view::{InputKind, RangeView};
 
 /// The default depth channels, in order of preference.
 pub const DEFAULT_CHANNELS: [&str; 4] = ["Z", "depth", "Y", "R"];
@@ -71,33 +71,19 @@ pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<Rang
         (Ok(a), Ok(b)) => (a, b),
         _ => return Err(err(format!("data window {w}x{h} is too large"))),
     };
+    let channel = desc.name.to_string();
     let depth = decode(reader, choice, w, h)
         .map_err(|e| err(format!("bad pixel data: {}", one_line(e))))?;
-    let params = &params.with_intrinsics_loaded(name)?;
-    check_camera_size(name, width, height, params)?;
-    let k = view_intrinsics(width, height, params);
-    let mut b = ViewBuilder::new_grid(InputKind::Exr, [0.0; 3], width, height);
-    b.intrinsics(k);
-    let decoding = DepthDecoding::new(params, false);
-    let depth: Vec<Option<f64>> = depth.into_iter().map(|d| decoding.metres(d)).collect();
-    b.reserve(depth.iter().filter(|d| d.is_some()).count());
-    for v in 0..height {
-        for u in 0..width {
-            let Some(d) = depth[v as usize * w + u as usize] else {
-                b.count_invalid();
-                continue;
-            };
-            let p = match params.depth {
-                DepthKind::Planar => k.unproject_planar(f64::from(u), f64::from(v), d),
-                DepthKind::Radial => k.unproject_radial(f64::from(u), f64::from(v), d),
-            };
-            b.push_pixel(p, u, v);
-        }
-    }
-    b.finish().map_err(|source| ReadError::View {
-        path: name.to_string(),
-        source,
-    })
+    let image = DepthImage {
+        width,
+        height,
+        samples: Samples::F64(depth),
+    };
+    let layout = Layout::Exr {
+        part: choice.part,
+        channel,
+    };
+    depth::to_view(name, InputKind::Exr, image, layout, params)
 }
 
 /// Bounds the uncompressed size of all parts by the file size.
@@ -270,6 +256,7 @@ fn decode(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::depth::view_intrinsics;
     use crate::view::Intrinsics;
     use ::exr::meta::attribute::ChannelDescription;
     use ::exr::prelude::SmallVec;

@@ -1,13 +1,15 @@
 //! The edge of the world: raw formats in and out.
 //!
-//! Readers turn PLY, EXR, depth images (16-bit PNG) and LAS/LAZ files into
+//! Readers turn PLY, LAS/LAZ and depth images (EXR, 16-bit PNG, PGM, TIFF,
+//! `.npy`) into
 //! validated [`RangeView`]s; writers
 //! turn results into the annotated PLY and the JSON report. Nothing outside this
 //! module sees a raw file type.
 //!
 //! The format of an input is told by its first bytes, never by its name:
 //! `ply\n` (or `ply\r\n`) is PLY, `76 2f 31 01` is OpenEXR,
-//! `89 50 4e 47 0d 0a 1a 0a` is PNG, `LASF` is LAS or LAZ. Every reader works on the whole input held in
+//! `89 50 4e 47 0d 0a 1a 0a` is PNG, `P5`/`P2` is PGM, `II*\0`/`MM\0*` is
+//! TIFF, `\x93NUMPY` is `.npy`, `LASF` is LAS or LAZ. Every reader works on the whole input held in
 //! memory, so a file and standard input are parsed the same way. See
 //! `docs/INPUTS.md` for the formats, parameters and bad-input rules.
 
@@ -25,9 +27,12 @@ pub mod depth;
 mod exr;
 pub mod intrinsics;
 mod las;
+pub mod npy;
+pub mod pgm;
 mod ply;
 pub mod png;
 pub mod report;
+pub mod tiff;
 
 /// Where a reader takes its bytes from.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -102,6 +107,9 @@ pub struct ReadParams {
     /// Depth images: raw values meaning "no reading", besides 0 and non-finite
     /// values (default: none; e.g. 65535).
     pub invalid: Vec<f64>,
+    /// 16-bit PGM byte order (default: detected from the data; the netpbm spec
+    /// says big-endian, NYU Depth V2 frames are little-endian).
+    pub byte_order: Option<depth::ByteOrder>,
     /// Intrinsics file (Open3D JSON, ROS camera_info YAML, COLMAP cameras.txt,
     /// 3x3 text matrix); `fx fy cx cy` given explicitly override it (default: none).
     pub intrinsics: Option<String>,
@@ -128,6 +136,7 @@ impl Default for ReadParams {
             depth_scale: None,
             sensor: None,
             invalid: Vec::new(),
+            byte_order: None,
             intrinsics: None,
             loaded_intrinsics: None,
         }
@@ -175,7 +184,9 @@ pub enum ReadError {
         source: std::io::Error,
     },
     /// Not a format lacuna reads or knows.
-    #[error("{path}: unknown format (expected PLY, EXR, 16-bit PNG or LAS/LAZ)")]
+    #[error(
+        "{path}: unknown format (expected PLY, LAS/LAZ, or a depth image: EXR, 16-bit PNG, PGM, TIFF, .npy)"
+    )]
     UnknownFormat {
         /// The input.
         path: String,
@@ -190,7 +201,7 @@ pub enum ReadError {
         /// What to do instead (one line).
         advice: &'static str,
     },
-    /// A malformed, hostile or unsuitable depth image (PNG, ...).
+    /// A malformed, hostile or unsuitable depth image (PNG, PGM, TIFF, NPY).
     #[error("{path}: {format}: {message}")]
     Image {
         /// The input.
@@ -277,6 +288,9 @@ pub fn read_views_from_bytes(
         Some(Format::Ply) => ply::read(name, &bytes, params).map(|v| vec![v]),
         Some(Format::Exr) => exr::read(name, &bytes, params).map(|v| vec![v]),
         Some(Format::Png) => png::read(name, &bytes, params).map(|v| vec![v]),
+        Some(Format::Pgm) => pgm::read(name, &bytes, params).map(|v| vec![v]),
+        Some(Format::Tiff) => tiff::read(name, &bytes, params).map(|v| vec![v]),
+        Some(Format::Npy) => npy::read(name, &bytes, params).map(|v| vec![v]),
         Some(Format::Las) => las::read(name, bytes, params),
         None => Err(match unsupported(&bytes) {
             Some((format, advice)) => ReadError::Unsupported {
@@ -300,6 +314,12 @@ pub enum Format {
     Exr,
     /// Starts with the PNG signature `89 50 4e 47 0d 0a 1a 0a`.
     Png,
+    /// Starts with `P5` or `P2` and whitespace (netpbm graymap).
+    Pgm,
+    /// Starts with `II*\0` or `MM\0*` (TIFF; `+` for BigTIFF).
+    Tiff,
+    /// Starts with `\x93NUMPY`.
+    Npy,
     /// Starts with `LASF` (LAS or LAZ).
     Las,
 }
@@ -313,6 +333,9 @@ pub enum Format {
 /// assert_eq!(detect_format(b"LASF...."), Some(Format::Las));
 /// assert_eq!(detect_format(b"\x76\x2f\x31\x01...."), Some(Format::Exr));
 /// assert_eq!(detect_format(b"\x89PNG\r\n\x1a\n...."), Some(Format::Png));
+/// assert_eq!(detect_format(b"P5\n640 480\n65535\n"), Some(Format::Pgm));
+/// assert_eq!(detect_format(b"II*\0...."), Some(Format::Tiff));
+/// assert_eq!(detect_format(b"\x93NUMPY\x01\x00"), Some(Format::Npy));
 /// assert_eq!(detect_format(b"plyx"), None);
 /// ```
 pub fn detect_format(bytes: &[u8]) -> Option<Format> {
@@ -322,6 +345,12 @@ pub fn detect_format(bytes: &[u8]) -> Option<Format> {
         Some(Format::Exr)
     } else if bytes.starts_with(&png::MAGIC) {
         Some(Format::Png)
+    } else if pgm::is_pgm(bytes) {
+        Some(Format::Pgm)
+    } else if tiff::is_tiff(bytes) {
+        Some(Format::Tiff)
+    } else if bytes.starts_with(npy::MAGIC) {
+        Some(Format::Npy)
     } else if bytes.starts_with(b"LASF") {
         Some(Format::Las)
     } else {

@@ -23,7 +23,7 @@ pub const MAGIC: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 /// Reads one PNG depth image (already in memory) into its view.
 pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<RangeView, ReadError> {
     let image = decode(name, bytes)?;
-    depth::to_view(name, InputKind::Png, &image, params)
+    depth::to_view(name, InputKind::Png, image, depth::Layout::Png, params)
 }
 
 /// Decodes a 16-bit grayscale PNG into its raw samples.

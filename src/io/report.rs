@@ -58,6 +58,23 @@ pub struct HoleReport {
     pub contour_pixels: Option<Vec<[u32; 2]>>,
 }
 
+/// How a depth image was stored and decoded.
+#[derive(Debug, Clone, Serialize)]
+pub struct DepthImageReport {
+    /// `format` (png, pgm, tiff, npy, exr) and its layout fields (PGM byte order
+    /// and whether it was detected, `.npy` dtype...).
+    #[serde(flatten)]
+    pub layout: crate::io::depth::Layout,
+    /// `uint16`, `float32` or `float64`.
+    pub sample: &'static str,
+    /// metres = value / scale (null for `nyu-raw` disparities).
+    pub scale: Option<f64>,
+    /// The sensor preset, if any.
+    pub sensor: Option<crate::io::depth::Sensor>,
+    /// Raw values taken as "no reading" besides 0 and non-finite ones.
+    pub invalid: Vec<f64>,
+}
+
 /// One view in the report.
 #[derive(Debug, Clone, Serialize)]
 pub struct ViewReport {
@@ -94,6 +111,8 @@ pub struct ViewReport {
     /// The pinhole intrinsics used, for depth images (null otherwise): explicit
     /// flags, else the `--intrinsics` file, else `hfov`.
     pub intrinsics: Option<crate::view::Intrinsics>,
+    /// For depth images, how the samples were stored and decoded (null otherwise).
+    pub depth_image: Option<DepthImageReport>,
     /// Seconds per stage (null with `--no-timings`).
     pub timings: Option<ViewTimings>,
     /// Regions too small to be holes (`min_contour`).
@@ -172,6 +191,14 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
         viewpoint: v.viewpoint,
         viewpoint_known: v.viewpoint_known,
         intrinsics: v.intrinsics,
+        depth_image: v.depth.as_ref().map(|d| DepthImageReport {
+            layout: d.layout.clone(),
+            sample: d.image.samples.type_name(),
+            scale: (d.decoding.sensor != Some(crate::io::depth::Sensor::NyuRaw))
+                .then_some(d.decoding.scale),
+            sensor: d.decoding.sensor,
+            invalid: d.decoding.invalid.clone(),
+        }),
         timings: timings.then_some(o.timings),
         small_regions: o.detection.small_regions,
         borders: BordersReport {
