@@ -169,6 +169,14 @@ impl Config {
                 )?;
             }
         }
+        if let Some(b) = self.characterize.baseline {
+            check(
+                b.iter().all(|c| c.is_finite()),
+                "characterize.baseline",
+                format!("{b:?}"),
+                "must be finite",
+            )?;
+        }
         let c = &self.classify;
         if let Some(p) = c.opening_prior {
             check(

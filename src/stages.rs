@@ -5,6 +5,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::characterize::acquisition::{self, AcquisitionCues, Raster};
 use crate::characterize::cues::{self, Domain, HoleGeometry};
 use crate::characterize::{self, Features, Surface};
 use crate::classify::{self, Classification};
@@ -32,6 +33,9 @@ pub struct DetectedView {
     /// The kept surface in the 2D domain, with ranges, for the depth-relation
     /// cue; `None` when the view has no hole.
     pub domain: Option<Domain>,
+    /// The view's pixel grid, for the acquisition cues of organized views; `None`
+    /// for scattered points, meshes, and views without holes.
+    pub raster: Option<Raster>,
     /// What the triangulation was.
     pub mesh: MeshStats,
     /// Seconds spent so far (read, triangulate, detect).
@@ -92,8 +96,14 @@ pub fn detect_stage(
     } else {
         (Some(build_surface()), Some(build_domain()))
     };
+    let raster = if detection.holes.is_empty() {
+        None
+    } else {
+        Raster::from_view(&view)
+    };
     let index_seconds = t0.elapsed().as_secs_f64();
     Ok(DetectedView {
+        raster,
         mesh: MeshStats {
             projection: mesh.projection,
             triangles: mesh.triangles.len(),
@@ -171,13 +181,48 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
     };
     let mut features =
         characterize::characterize(&contour, surface, d.view.viewpoint, &config.characterize);
-    features.cues = Box::new(hole_cues(d, hole, &contour, config));
+    let mut c = hole_cues(d, hole, &contour, config);
+    if !d.view.viewpoint_known {
+        // Sizes as angles need the sensor's distance; an assumed viewpoint (a
+        // Stanford range grid's, 10 bounding-box diagonals away) would make them
+        // up, and they would decide alone (issue #13).
+        (c.angular_perimeter, c.angular_area) = (None, None);
+    }
+    features.cues = Box::new(c);
+    features.acquisition = acquisition_cues(d, hole, &contour, config);
     let classification = classify::classify(&features, &config.classify);
     CharacterizedHole {
         features,
         classification,
         seconds: t0.elapsed().as_secs_f64(),
     }
+}
+
+/// The acquisition cues of `hole` of an organized view (its 3D contour given):
+/// the emitter is `characterize.baseline`, else the `--sensor` preset's.
+fn acquisition_cues(
+    d: &DetectedView,
+    hole: &Hole,
+    contour: &[P3],
+    config: &Config,
+) -> AcquisitionCues {
+    let (Some(raster), Some(grid)) = (&d.raster, &d.view.grid) else {
+        return AcquisitionCues::default();
+    };
+    let pixel = |&i: &u32| {
+        grid.pixels
+            .get(i as usize)
+            .map_or([f64::NAN; 2], |p| [f64::from(p[0]), f64::from(p[1])])
+    };
+    let contour_px: Vec<[f64; 2]> = hole.contour.iter().map(pixel).collect();
+    let baseline = config
+        .characterize
+        .baseline
+        .or_else(|| config.read.sensor.and_then(|s| s.baseline()));
+    // The emitter's geometry is a pinhole camera's; range grids get the
+    // direction-free cues.
+    let baseline = baseline.filter(|_| raster.focal.is_some());
+    acquisition::compute(raster, &contour_px, contour, d.view.viewpoint, baseline)
 }
 
 /// The physical cues of `hole` (its 3D contour given), from the view's 2D domain.
@@ -223,6 +268,7 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         surface: None,
         positions: s.positions.clone(),
         domain: None,
+        raster: None,
         mesh: s.mesh,
         timings: s.timings,
     });

@@ -12,10 +12,13 @@
 //! * [`shape_index`]: quadric fit, principal curvatures, Koenderink's index (eq. 4).
 //! * [`cues`]: physical cues beyond the paper (length-normalized entropies, depth
 //!   relation across the hole, size, 2D shape, 3D bending), for the classifier.
+//! * [`acquisition`]: cues of organized views that hold on real sensors
+//!   (continuity across the hole, the emitter's shadow geometry, incidence).
 //!
 //! `docs/ALGORITHM.md` walks through every step and lists where we read the paper
 //! differently from its letter.
 
+pub mod acquisition;
 pub mod context;
 pub mod cues;
 pub mod curve;
@@ -82,6 +85,12 @@ pub struct Params {
     /// `--min-contour`); the effective minimum is
     /// `max(2q + 1, history + 2, min_contour_points)`.
     pub min_contour_points: usize,
+    /// The emitter's position relative to the camera, camera coordinates
+    /// (metres): the projector of structured light, the emitter of time of
+    /// flight, the second camera of stereo; for the shadow cues of
+    /// [`acquisition`] (default none: the `--sensor` preset's, if any, see
+    /// [`crate::io::depth::Sensor::baseline`]).
+    pub baseline: Option<[f64; 3]>,
 }
 
 impl Default for Params {
@@ -101,6 +110,7 @@ impl Default for Params {
             flatness_tolerance: 0.05,
             min_cluster_size: 6,
             min_contour_points: 12,
+            baseline: None,
         }
     }
 }
@@ -353,6 +363,9 @@ pub struct Features {
     /// The physical cues ([`cues::compute`]; filled by the characterization stage,
     /// which knows the view's 2D domain).
     pub cues: Box<cues::Cues>,
+    /// The acquisition cues of organized views ([`acquisition::compute`]; filled
+    /// by the characterization stage; all `None` for scattered points and meshes).
+    pub acquisition: acquisition::AcquisitionCues,
 }
 
 /// The paper's irregularity (eq. 13) `I = |SI| (S_tau + S_T)`, or `S_T` when `SI` is undefined;

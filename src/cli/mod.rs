@@ -115,18 +115,23 @@ pub fn parse_numbers(flag: &str, value: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
-/// `X,Y,Z` as three numbers.
+/// `X,Y,Z` as three numbers, for `--viewpoint`.
 pub fn parse_viewpoint(s: &str) -> Result<[f64; 3]> {
+    parse_xyz("viewpoint", s)
+}
+
+/// `X,Y,Z` as three finite numbers; the errors name `--flag`.
+pub fn parse_xyz(flag: &str, s: &str) -> Result<[f64; 3]> {
     let parts: Vec<&str> = s.split(',').collect();
     if parts.len() != 3 {
-        bail!("--viewpoint takes X,Y,Z, got '{s}'");
+        bail!("--{flag} takes X,Y,Z, got '{s}'");
     }
     let mut v = [0.0; 3];
     for (slot, p) in v.iter_mut().zip(parts) {
         *slot = p
             .trim()
             .parse()
-            .with_context(|| format!("--viewpoint: '{p}' is not a number"))?;
+            .with_context(|| format!("--{flag}: '{p}' is not a number"))?;
     }
     Ok(v)
 }

@@ -18,7 +18,7 @@ use lacuna::{characterize, classify, detect, io};
 
 use super::{
     dflt, dflt_opt, number_or_off, parse_choice, parse_flag, parse_numbers, parse_viewpoint,
-    stage_args,
+    parse_xyz, stage_args,
 };
 
 fn defaults() -> Config {
@@ -235,6 +235,14 @@ stage_args! {
         #[arg(long,
               help = dflt("contours with fewer points are unclassified (at least 2q+1 and m+2)", defaults().characterize.min_contour_points))]
         min_points: Option<usize> => |p, v| p.min_contour_points = v,
+
+        /// Depth images: the emitter's position relative to the depth camera, in
+        /// camera coordinates (metres; x right, y down): the projector of
+        /// structured light (Kinect v1: about 0.075,0,0), the second camera of
+        /// stereo; for the shadow cues [default: the --sensor preset's: 7scenes
+        /// and tum 0.075,0,0; none for the others].
+        #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+        baseline: Option<String> => |p, v| p.baseline = Some(parse_xyz("baseline", &v)?),
     }
 }
 

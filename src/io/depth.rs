@@ -71,6 +71,32 @@ impl Sensor {
         }
     }
 
+    /// The emitter's position relative to the depth camera, camera coordinates
+    /// (metres), for the shadow cues of [`crate::characterize::acquisition`];
+    /// `None` where the convention covers several sensors or it was not measured.
+    /// Measured on real frames (docs/ALGORITHM.md, "Acquisition cues"): in
+    /// 7-Scenes and TUM frames (Kinect v1) the gaps beside depth steps whose
+    /// nearer side is on the right (+x) have 0.6-0.85 of the width a 7.5 cm
+    /// projector at +x predicts (near edges fatten by a few pixels); those with
+    /// the nearer side on the left are 4-8 times wider than any 7.5 cm shadow.
+    ///
+    /// ```
+    /// use lacuna::io::depth::Sensor;
+    /// assert_eq!(Sensor::SevenScenes.baseline(), Some([0.075, 0.0, 0.0]));
+    /// assert_eq!(Sensor::Kitti.baseline(), None);
+    /// ```
+    pub fn baseline(self) -> Option<[f64; 3]> {
+        match self {
+            Sensor::SevenScenes | Sensor::Tum => Some([0.075, 0.0, 0.0]),
+            Sensor::Redwood
+            | Sensor::Realsense
+            | Sensor::Kinect
+            | Sensor::Sun
+            | Sensor::NyuRaw
+            | Sensor::Kitti => None,
+        }
+    }
+
     /// The command-line name.
     pub fn name(self) -> &'static str {
         Sensor::ALL

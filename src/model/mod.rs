@@ -35,7 +35,7 @@ pub const Z_CLIP: f64 = 4.0;
 pub const TOP_CONTRIBUTIONS: usize = 5;
 
 /// Every feature a hole reports, in report order.
-pub const FEATURE_NAMES: [&str; 22] = [
+pub const FEATURE_NAMES: [&str; 29] = [
     "torsion_entropy",
     "tangent_entropy",
     "abs_shape_index",
@@ -58,6 +58,13 @@ pub const FEATURE_NAMES: [&str; 22] = [
     "turning_3d",
     "planarity",
     "depth_spread",
+    "continuity",
+    "step_share",
+    "far_rim",
+    "shadow_side",
+    "shadow_fit",
+    "shadow_width",
+    "incidence",
 ];
 
 /// Features whose missing value means "no relation observed" and is filled with
@@ -76,6 +83,7 @@ pub const ZERO_FILLED: [&str; 2] = ["median_range_diff", "island_range_diff"];
 /// ```
 pub fn feature_vector(f: &Features) -> FeatureValues {
     let c = &f.cues;
+    let a = &f.acquisition;
     let values = [
         f.torsion_entropy,
         f.tangent_entropy,
@@ -99,6 +107,13 @@ pub fn feature_vector(f: &Features) -> FeatureValues {
         c.turning_3d,
         c.planarity,
         c.depth_spread,
+        a.continuity,
+        a.step_share,
+        a.far_rim,
+        a.shadow_side,
+        a.shadow_fit,
+        a.shadow_width,
+        a.incidence,
     ];
     FeatureValues(
         FEATURE_NAMES
