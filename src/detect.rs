@@ -1,10 +1,9 @@
 //! The detection stage as one plain function: triangulate a view, apply the
 //! long-edge rule and find its holes ([`detect_view`]).
 
-use std::time::Instant;
-
 use serde::{Deserialize, Serialize};
 
+use crate::cpu_time::ThreadTime;
 use crate::holes::{self, Detection};
 use crate::mesh::long_edges::{self, Removal};
 use crate::mesh::{self, TriMesh, TriangulateError};
@@ -22,7 +21,7 @@ pub struct Params {
     pub holes: holes::Params,
 }
 
-/// Seconds spent in each step of [`detect_view`].
+/// CPU seconds of the calling thread in each step of [`detect_view`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct DetectTimings {
     /// Projection and Delaunay triangulation.
@@ -56,19 +55,20 @@ pub struct ViewDetection {
 /// assert_eq!(found.detection.holes.len(), 1);
 /// ```
 pub fn detect_view(view: &RangeView, params: &Params) -> Result<ViewDetection, TriangulateError> {
-    let t0 = Instant::now();
+    let t0 = ThreadTime::now();
     let mesh = mesh::triangulate(view, &params.triangulate)?;
-    let t1 = Instant::now();
+    let triangulate = t0.elapsed();
+    let t1 = ThreadTime::now();
     let removal = long_edges::remove_long_edges(view, &mesh, &params.long_edges);
     let detection = holes::detect(view, &mesh, &removal.removed, &params.holes);
-    let t2 = Instant::now();
+    let detect = t1.elapsed();
     Ok(ViewDetection {
         mesh,
         removal,
         detection,
         timings: DetectTimings {
-            triangulate: (t1 - t0).as_secs_f64(),
-            detect: (t2 - t1).as_secs_f64(),
+            triangulate,
+            detect,
         },
     })
 }

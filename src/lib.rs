@@ -17,6 +17,7 @@ pub mod characterize;
 pub mod choice;
 pub mod classify;
 pub mod config;
+pub mod cpu_time;
 pub mod detect;
 pub mod eval;
 pub mod geom;

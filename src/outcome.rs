@@ -135,16 +135,20 @@ impl HoleOutcome {
     }
 }
 
-/// Seconds spent on one view, per stage.
+/// CPU seconds spent on one view, per stage: each stage's own thread CPU time
+/// ([`crate::cpu_time`]), not wall-clock spans (which overlap the other pipeline
+/// threads). The fields add up to the CPU the view cost, whatever `--jobs` is.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct ViewTimings {
-    /// Reading and validating the input (the file's time, for each of its views).
+    /// Reading and validating the input (the whole file's, for each of its views).
     pub read: f64,
     /// Projection and triangulation.
     pub triangulate: f64,
-    /// Spacing, long-edge rule, regions, contours.
+    /// Spacing, long-edge rule, regions, contours, and the indexes of the kept
+    /// surface that characterization queries.
     pub detect: f64,
-    /// Characterization, summed over the view's contours (workers run in parallel).
+    /// Characterization and classification, summed over the view's contours
+    /// (workers run them in parallel, so this can exceed the view's wall time).
     pub characterize: f64,
 }
 

@@ -19,13 +19,13 @@ use std::collections::{BTreeMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::Instant;
 
 use crossbeam_channel::{Receiver, Sender, bounded};
 use thiserror::Error;
 
 use crate::classify::Class;
 use crate::config::Config;
+use crate::cpu_time::ThreadTime;
 use crate::io::atomic::{Target, stage, write_atomic};
 use crate::io::{self, Input};
 use crate::outcome::ViewOutcome;
@@ -547,7 +547,7 @@ fn finish_file(
 
 fn reader(inputs: Vec<Input>, config: Config, tx: Sender<ToDetect>) {
     for (file, input) in inputs.iter().enumerate() {
-        let t0 = Instant::now();
+        let t0 = ThreadTime::now();
         let msg = match io::read_views(input, &config.read) {
             Err(e) => vec![ToDetect::Failed {
                 file,
@@ -559,7 +559,7 @@ fn reader(inputs: Vec<Input>, config: Config, tx: Sender<ToDetect>) {
             }],
             Ok(views) => {
                 let count = views.len();
-                let read_seconds = t0.elapsed().as_secs_f64();
+                let read_seconds = t0.elapsed();
                 views
                     .into_iter()
                     .enumerate()

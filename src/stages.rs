@@ -3,20 +3,20 @@
 //! after the other. Both give the same result.
 
 use std::sync::Arc;
-use std::time::Instant;
 
 use crate::characterize::acquisition::{self, AcquisitionCues, Raster};
 use crate::characterize::cues::{self, Domain, HoleGeometry};
 use crate::characterize::{self, Features, Surface};
 use crate::classify::{self, Classification};
 use crate::config::Config;
+use crate::cpu_time::ThreadTime;
 use crate::detect::{ViewDetection, detect_view};
 use crate::geom::Boxes;
 use crate::holes::{Detection, Hole};
-use crate::mesh::TriangulateError;
+use crate::mesh::{Mesher, TriangulateError};
 use crate::mesh::projection::range_of;
 use crate::outcome::{HoleOutcome, MeshStats, ViewOutcome, ViewTimings};
-use crate::view::{P3, RangeView};
+use crate::view::{P3, Projection, RangeView};
 
 /// A view after detection, shared read-only by the characterization of its
 /// contours.
@@ -38,7 +38,7 @@ pub struct DetectedView {
     pub raster: Option<Raster>,
     /// What the triangulation was.
     pub mesh: MeshStats,
-    /// Seconds spent so far (read, triangulate, detect).
+    /// CPU seconds spent so far (read, triangulate, detect).
     pub timings: ViewTimings,
 }
 
@@ -56,7 +56,7 @@ pub fn detect_stage(
         detection,
         timings,
     } = detect_view(&view, &config.detect)?;
-    let t0 = Instant::now();
+    let t0 = ThreadTime::now();
     let mut used = vec![false; view.points.len()];
     if !detection.holes.is_empty() {
         for f in &detection.faces {
@@ -66,12 +66,26 @@ pub fn detect_stage(
         }
     }
     let kept = || (0..view.points.len()).filter(|&i| used[i]);
-    let boxes = index_boxes(&detection.holes, &view.points, config);
+    // Organized views in the pixel domain are indexed by pixel windows, unless
+    // the reference path (`--mesher delaunay`) is asked for: k-d trees. Both
+    // give the same answers (`characterize::surface`).
+    let grid = view.grid.as_ref().filter(|_| {
+        mesh.projection == Projection::Pixel
+            && config.detect.triangulate.mesher != Some(Mesher::Delaunay)
+    });
+    let boxes = match grid {
+        Some(_) => None,
+        None => index_boxes(&detection.holes, &view.points, config),
+    };
     let build_surface = || {
         let points = kept().map(|i| view.points[i]).collect();
-        match &boxes {
-            Some(b) => Surface::near(points, b.clone()),
-            None => Surface::new(points),
+        match (grid, view.intrinsics, &boxes) {
+            (Some(g), Some(k), _) => {
+                let pixels: Vec<[u32; 2]> = kept().map(|i| g.pixels[i]).collect();
+                Surface::organized(points, &pixels, g.width, g.height, k)
+            }
+            (_, _, Some(b)) => Surface::near(points, b.clone()),
+            _ => Surface::new(points),
         }
     };
     let build_domain = || {
@@ -79,18 +93,28 @@ pub fn detect_stage(
             let p = *mesh.positions.get(i)?;
             Some((p, range_of(view.points[i], view.viewpoint, mesh.projection)))
         });
-        Domain::new(points)
+        match grid {
+            Some(g) => Domain::organized(points, g.width, g.height),
+            None => Domain::new(points),
+        }
     };
+    // CPU seconds of the helper thread, when one indexes the 2D domain.
+    let mut helper_seconds = 0.0;
     let (surface, domain) = if detection.holes.is_empty() {
         (None, None)
     } else if parallel {
         std::thread::scope(|s| {
-            let domain = s.spawn(build_domain);
+            let domain = s.spawn(|| {
+                let t = ThreadTime::now();
+                let d = build_domain();
+                (d, t.elapsed())
+            });
             let surface = build_surface();
             // A panic while indexing is a bug; pass it on.
-            let domain = domain
+            let (domain, seconds) = domain
                 .join()
                 .unwrap_or_else(|e| std::panic::resume_unwind(e));
+            helper_seconds = seconds;
             (Some(surface), Some(domain))
         })
     } else {
@@ -101,7 +125,7 @@ pub fn detect_stage(
     } else {
         Raster::from_view(&view)
     };
-    let index_seconds = t0.elapsed().as_secs_f64();
+    let index_seconds = t0.elapsed() + helper_seconds;
     Ok(DetectedView {
         raster,
         mesh: MeshStats {
@@ -158,13 +182,13 @@ pub struct CharacterizedHole {
     pub features: Features,
     /// The decision.
     pub classification: Classification,
-    /// Seconds spent.
+    /// CPU seconds of the worker that characterized it.
     pub seconds: f64,
 }
 
 /// Stage 3: characterize and classify hole `index` of a detected view.
 pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> CharacterizedHole {
-    let t0 = Instant::now();
+    let t0 = ThreadTime::now();
     let hole: &Hole = &d.detection.holes[index];
     let contour: Vec<P3> = hole
         .contour
@@ -194,7 +218,7 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
     CharacterizedHole {
         features,
         classification,
-        seconds: t0.elapsed().as_secs_f64(),
+        seconds: t0.elapsed(),
     }
 }
 

@@ -10,11 +10,9 @@
 //! geometry); nothing here panics or returns a non-finite number.
 //! `docs/ALGORITHM.md` ("Physical cues") gives the physical reason of each.
 
-use std::num::NonZeroUsize;
-
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use serde::Serialize;
 
+pub use super::surface::Domain;
 use super::{Params, context, curve, entropy};
 use crate::view::P3;
 
@@ -37,64 +35,6 @@ pub const MAX_RAYS: usize = 256;
 pub const MAX_STEPS: usize = 4096;
 
 type P2 = [f64; 2];
-
-/// The kept surface of a view in its 2D domain: positions and ranges, indexed.
-pub struct Domain {
-    points: Vec<P2>,
-    ranges: Vec<f64>,
-    // Over all points. (Not restricted to boxes around the contours like
-    // `Surface::near`: on a pixel grid the march's query points are often
-    // equidistant from two pixels, and which one a k-d tree returns depends on the
-    // tree; a smaller tree changed `median_range_diff` of 3 holes in 149.)
-    tree: Option<ImmutableKdTree<f64, 2>>,
-}
-
-impl std::fmt::Debug for Domain {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Domain")
-            .field("points", &self.points.len())
-            .finish()
-    }
-}
-
-impl Domain {
-    /// Indexes kept points by 2D position, each with its range (distance from the
-    /// viewpoint). Pairs with a non-finite position or range are dropped.
-    pub fn new(points: impl IntoIterator<Item = (P2, f64)>) -> Domain {
-        let (points, ranges): (Vec<P2>, Vec<f64>) = points
-            .into_iter()
-            .filter(|(p, r)| p.iter().all(|v| v.is_finite()) && r.is_finite())
-            .unzip();
-        let tree = if points.is_empty() {
-            None
-        } else {
-            ImmutableKdTree::new_from_slice(&points).ok()
-        };
-        Domain {
-            points,
-            ranges,
-            tree,
-        }
-    }
-
-    /// The nearest kept point to `p` if it lies within `radius`: (2D position,
-    /// range, squared distance).
-    fn nearest_within(&self, p: P2, radius: f64) -> Option<(P2, f64, f64)> {
-        let k = NonZeroUsize::new(1)?;
-        let tree = self.tree.as_ref()?;
-        let hit = tree
-            .query(&p)
-            .nearest_n::<SquaredEuclidean<f64>>(k)
-            .execute()
-            .into_iter()
-            .next()?;
-        if hit.distance > radius * radius {
-            return None;
-        }
-        let i = hit.item as usize;
-        Some((*self.points.get(i)?, *self.ranges.get(i)?, hit.distance))
-    }
-}
 
 /// What the cues need to know about one hole.
 #[derive(Debug, Clone, Copy)]

@@ -14,6 +14,8 @@
 //!   relation across the hole, size, 2D shape, 3D bending), for the classifier.
 //! * [`acquisition`]: cues of organized views that hold on real sensors
 //!   (continuity across the hole, the emitter's shadow geometry, incidence).
+//! * [`surface`]: the kept surface indexed for the neighbourhood queries (k-d
+//!   trees, or pixel windows on organized views; the same answers).
 //!
 //! `docs/ALGORITHM.md` walks through every step and lists where we read the paper
 //! differently from its letter.
@@ -24,17 +26,14 @@ pub mod cues;
 pub mod curve;
 pub mod entropy;
 pub mod shape_index;
+pub mod surface;
 
-use std::num::NonZeroUsize;
-use std::sync::OnceLock;
-
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use serde::{Deserialize, Serialize};
 
 pub use curve::Weights;
 pub use entropy::{Estimator, Standardize};
+pub use surface::{Domain, Neighbour, Surface};
 
-use crate::geom::Boxes;
 use crate::view::P3;
 
 /// Parameters of the characterization stage. `Default` gives the shipped values.
@@ -140,198 +139,6 @@ impl Params {
             weights: self.weights,
             sigma: self.weight_sigma,
         }
-    }
-}
-
-/// A neighbour found by a [`Surface`] query.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Neighbour {
-    /// Index into [`Surface::points`].
-    pub index: usize,
-    /// Squared distance to the query point.
-    pub distance_sq: f64,
-}
-
-/// The kept surface of one view, indexed for radius and k-nearest queries.
-/// Built once per view and shared (read-only) by every contour of that view.
-pub struct Surface {
-    /// Kept-surface points, in the input's frame (non-finite points are dropped by
-    /// [`Surface::new`]).
-    pub points: Vec<P3>,
-    /// Over all `points`, or over those in `near`'s boxes.
-    tree: Option<ImmutableKdTree<f64, 3>>,
-    near: Option<Near>,
-}
-
-/// A [`Surface`] indexed only inside boxes: the tree's items are positions in
-/// `map`, which holds indices into `points`; queries the boxes cannot answer
-/// exactly go to `full`, built on first use.
-struct Near {
-    map: Vec<u32>,
-    boxes: Boxes<3>,
-    full: OnceLock<Option<ImmutableKdTree<f64, 3>>>,
-}
-
-/// The points with finite coordinates.
-fn finite(points: Vec<P3>) -> Vec<P3> {
-    points
-        .into_iter()
-        .filter(|p| p.iter().all(|v| v.is_finite()))
-        .collect()
-}
-
-/// A k-d tree of `points` (`None` for none).
-fn kd_tree(points: &[P3]) -> Option<ImmutableKdTree<f64, 3>> {
-    if points.is_empty() {
-        None
-    } else {
-        ImmutableKdTree::new_from_slice(points).ok()
-    }
-}
-
-impl std::fmt::Debug for Surface {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Surface")
-            .field("points", &self.points.len())
-            .finish()
-    }
-}
-
-impl Surface {
-    /// Indexes `points` in a k-d tree (non-finite points are dropped first).
-    ///
-    /// ```
-    /// use lacuna::characterize::Surface;
-    /// let s = Surface::new(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [f64::NAN, 0.0, 0.0]]);
-    /// assert_eq!(s.points.len(), 2);
-    /// assert_eq!(s.within([0.1, 0.0, 0.0], 0.5), vec![0]);
-    /// assert_eq!(s.nearest([0.9, 0.0, 0.0], 1)[0].index, 1);
-    /// ```
-    pub fn new(points: Vec<P3>) -> Surface {
-        let points = finite(points);
-        Surface {
-            tree: kd_tree(&points),
-            points,
-            near: None,
-        }
-    }
-
-    /// Like [`Surface::new`], but indexes only the points inside `boxes` (built
-    /// around the hole contours by the detection stage): every query is still
-    /// answered as over all points, from the small index when the boxes guarantee
-    /// it (the query ball, or the k-th neighbour's distance, fits inside a box
-    /// around the query point: every point left out is farther), otherwise from an
-    /// index of all points built on first use.
-    ///
-    /// ```
-    /// use lacuna::characterize::Surface;
-    /// use lacuna::geom::Boxes;
-    /// let pts: Vec<[f64; 3]> = (0..100).map(|i| [i as f64, 0.0, 0.0]).collect();
-    /// let mut boxes = Boxes::default();
-    /// boxes.push_around([[10.0, 0.0, 0.0]], 5.0);
-    /// let s = Surface::near(pts.clone(), boxes);
-    /// let mut w = s.within([10.0, 0.0, 0.0], 2.0);
-    /// w.sort();
-    /// assert_eq!(w, vec![8, 9, 10, 11, 12]); // from the small index
-    /// assert_eq!(s.nearest([10.0, 0.0, 0.0], 9).len(), 9); // 9th at 4: still inside
-    /// assert_eq!(s.within([50.0, 0.0, 0.0], 0.5), vec![50]); // outside: the full index
-    /// ```
-    pub fn near(points: Vec<P3>, boxes: Boxes<3>) -> Surface {
-        let points = finite(points);
-        let map: Vec<u32> = (0..points.len() as u32)
-            .filter(|&i| boxes.contains(&points[i as usize]))
-            .collect();
-        let inside: Vec<P3> = map.iter().map(|&i| points[i as usize]).collect();
-        Surface {
-            tree: kd_tree(&inside),
-            points,
-            near: Some(Near {
-                map,
-                boxes,
-                full: OnceLock::new(),
-            }),
-        }
-    }
-
-    /// The index to answer a query at `p` that reaches `reach` from it, and the
-    /// map from its items to point indices (`None`: identity).
-    fn index_for(&self, p: &P3, reach: f64) -> (Option<&ImmutableKdTree<f64, 3>>, Option<&[u32]>) {
-        match &self.near {
-            None => (self.tree.as_ref(), None),
-            Some(n) if reach <= n.boxes.margin(p) => (self.tree.as_ref(), Some(&n.map)),
-            Some(n) => (self.full_tree(n), None),
-        }
-    }
-
-    fn full_tree<'a>(&'a self, n: &'a Near) -> Option<&'a ImmutableKdTree<f64, 3>> {
-        n.full.get_or_init(|| kd_tree(&self.points)).as_ref()
-    }
-
-    /// Number of points.
-    pub fn len(&self) -> usize {
-        self.points.len()
-    }
-
-    /// Whether there are no points.
-    pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
-    }
-
-    /// Indices of the points within `radius` of `p` (inclusive), unordered.
-    pub fn within(&self, p: P3, radius: f64) -> Vec<usize> {
-        let valid = radius >= 0.0 && radius.is_finite() && p.iter().all(|v| v.is_finite());
-        if !valid {
-            return Vec::new();
-        }
-        let (Some(tree), map) = self.index_for(&p, radius) else {
-            return Vec::new();
-        };
-        tree.query(&p)
-            .within::<SquaredEuclidean<f64>>(radius * radius)
-            .unsorted()
-            .execute()
-            .into_iter()
-            .map(|r| map.map_or(r.item as usize, |m| m[r.item as usize] as usize))
-            .collect()
-    }
-
-    /// The `k` nearest points to `p`, nearest first.
-    pub fn nearest(&self, p: P3, k: usize) -> Vec<Neighbour> {
-        let Some(k) = NonZeroUsize::new(k) else {
-            return Vec::new();
-        };
-        if !p.iter().all(|v| v.is_finite()) {
-            return Vec::new();
-        }
-        let query = |tree: &ImmutableKdTree<f64, 3>, map: Option<&[u32]>| -> Vec<Neighbour> {
-            tree.query(&p)
-                .nearest_n::<SquaredEuclidean<f64>>(k)
-                .execute()
-                .into_iter()
-                .map(|r| Neighbour {
-                    index: map.map_or(r.item as usize, |m| m[r.item as usize] as usize),
-                    distance_sq: r.distance,
-                })
-                .collect()
-        };
-        let Some(n) = &self.near else {
-            return self.tree.as_ref().map_or_else(Vec::new, |t| query(t, None));
-        };
-        let margin = n.boxes.margin(&p);
-        if margin >= 0.0
-            && let Some(tree) = &self.tree
-        {
-            let found = query(tree, Some(&n.map));
-            // Exact when the k-th lies within the margin: all left out are farther.
-            if found.len() == k.get()
-                && found
-                    .last()
-                    .is_some_and(|f| f.distance_sq <= margin * margin)
-            {
-                return found;
-            }
-        }
-        self.full_tree(n).map_or_else(Vec::new, |t| query(t, None))
     }
 }
 
