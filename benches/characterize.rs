@@ -1,6 +1,11 @@
 //! Characterization cost per contour: wavy contours of 100, 1,000 and 10,000
 //! points on a sphere, with the kept surface in a band of 12 spacings around them
-//! (the context radius is 8 spacings).
+//! (the context radius is 8 spacings); and the whole characterization stage
+//! (context, PCA, region growing, shapes, cues, classification) of a hole of
+//! about 100, 1,000 and 10,000 contour points in an organized depth map, once
+//! with the pixel-window neighbourhoods of organized views and once with the
+//! k-d trees of the reference path (`--mesher delaunay`); both give the same
+//! features.
 //!
 //! `cargo bench --bench characterize -- --warm-up-time 1 --measurement-time 5`
 
@@ -9,6 +14,10 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use lacuna::characterize::{Params, Surface, characterize};
+use lacuna::config::Config;
+use lacuna::mesh::Mesher;
+use lacuna::stages::{DetectedView, characterize_stage, detect_stage};
+use lacuna::view::{InputKind, Intrinsics, ViewBuilder};
 
 /// A hole of `n` contour points and the surface around it.
 struct Scene {
@@ -73,5 +82,62 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// An organized depth map (pinhole, 60 degrees) of a gently curved wall at
+/// about 2 m with one ragged hole of about `n` contour points, and a band of
+/// 30 pixels of surface around it; detected with `mesher`.
+fn organized_hole(n: usize, mesher: Mesher) -> DetectedView {
+    let r0 = n as f64 / (TAU * 0.72); // contour points per unit radius, measured
+    let band = 30.0;
+    let size = (2.0 * (1.2 * r0 + band) + 8.0).ceil() as u32;
+    let k = Intrinsics::from_hfov(size.max(640), size.max(480), 60.0);
+    let k = Intrinsics {
+        cx: size as f64 / 2.0,
+        cy: size as f64 / 2.0,
+        ..k
+    };
+    let c = size as f64 / 2.0;
+    let mut b = ViewBuilder::new_grid(InputKind::Exr, [0.0; 3], size, size);
+    b.intrinsics(k);
+    for v in 0..size {
+        for u in 0..size {
+            let (x, y) = (u as f64 - c, v as f64 - c);
+            let t = y.atan2(x);
+            let rim = r0 * (1.0 + 0.08 * (5.0 * t).sin() + 0.04 * (11.0 * t).cos());
+            let d = x.hypot(y) - rim;
+            if !(0.0..band).contains(&d) {
+                continue;
+            }
+            let z = 2.0 + 0.05 * (x / 40.0).sin() + 0.03 * (y / 55.0).cos();
+            b.push_pixel(k.unproject_planar(u as f64, v as f64, z), u, v);
+        }
+    }
+    let mut config = Config::default();
+    config.detect.triangulate.mesher = Some(mesher);
+    let d = detect_stage(b.finish().expect("view"), &config, 0.0, false).expect("detect");
+    assert_eq!(d.detection.holes.len(), 1, "one hole");
+    d
+}
+
+fn bench_stage(c: &mut Criterion) {
+    let mut group = c.benchmark_group("characterize_organized");
+    for n in [100usize, 1_000, 10_000] {
+        for (name, mesher) in [("pixels", Mesher::Grid), ("kd_tree", Mesher::Delaunay)] {
+            let mut config = Config::default();
+            config.detect.triangulate.mesher = Some(mesher);
+            let d = organized_hole(n, mesher);
+            let points = d.detection.holes[0].contour.len();
+            if n >= 10_000 {
+                group.sample_size(10);
+            }
+            group.bench_with_input(
+                BenchmarkId::new(name, format!("{n} ({points} points)")),
+                &d,
+                |b, d| b.iter(|| characterize_stage(black_box(d), 0, &config)),
+            );
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_stage);
 criterion_main!(benches);

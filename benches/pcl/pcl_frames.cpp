@@ -1,0 +1,96 @@
+// PCL's per-pixel floor on the same depth frames as benches/frames.rs:
+// OrganizedFastMesh (adaptive cut) and
+// OrganizedEdgeBase (NaN boundary, occluding, occluded; depth discontinuity
+// 0.02 x depth, 50 pixels), each timed per frame on one core, compute only
+// (the cloud is built from the 16-bit PNG before the clock starts).
+//
+// Built and run by benches/pcl_compare.sh only when Debian's libpcl-dev is
+// installed. Usage: pcl_frames FX FY CX CY frame.depth.png...
+// Prints one line per frame: "<file> <mesh ms> <edges ms> <triangles> <edge pixels>".
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <vector>
+
+#include <pcl/features/organized_edge_detection.h>
+#include <pcl/io/png_io.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/surface/organized_fast_mesh.h>
+#include <vtkImageData.h>
+#include <vtkPNGReader.h>
+#include <vtkSmartPointer.h>
+
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+static Cloud::Ptr read_depth(const char* path, double fx, double fy, double cx, double cy) {
+  auto reader = vtkSmartPointer<vtkPNGReader>::New();
+  reader->SetFileName(path);
+  reader->Update();
+  vtkImageData* image = reader->GetOutput();
+  int dims[3];
+  image->GetDimensions(dims);
+  const int w = dims[0], h = dims[1];
+  Cloud::Ptr cloud(new Cloud(w, h));
+  cloud->is_dense = false;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      // VTK's image rows run bottom-up.
+      const auto* p = static_cast<unsigned short*>(image->GetScalarPointer(u, h - 1 - v, 0));
+      const float z = *p / 1000.0f;
+      auto& q = cloud->at(u, v);
+      if (z > 0.0f) {
+        q.x = static_cast<float>((u - cx) * z / fx);
+        q.y = static_cast<float>((v - cy) * z / fy);
+        q.z = z;
+      } else {
+        q.x = q.y = q.z = nan;
+      }
+    }
+  }
+  return cloud;
+}
+
+int main(int argc, char** argv) {
+  if (argc < 6) {
+    std::fprintf(stderr, "usage: %s FX FY CX CY frame.png...\n", argv[0]);
+    return 2;
+  }
+  const double fx = std::atof(argv[1]), fy = std::atof(argv[2]);
+  const double cx = std::atof(argv[3]), cy = std::atof(argv[4]);
+  for (int i = 5; i < argc; ++i) {
+    Cloud::Ptr cloud = read_depth(argv[i], fx, fy, cx, cy);
+
+    auto t0 = std::chrono::steady_clock::now();
+    pcl::OrganizedFastMesh<pcl::PointXYZ> mesher;
+    mesher.setInputCloud(cloud);
+    mesher.setTriangulationType(pcl::OrganizedFastMesh<pcl::PointXYZ>::TRIANGLE_ADAPTIVE_CUT);
+    mesher.setTrianglePixelSize(1);
+    std::vector<pcl::Vertices> polygons;
+    mesher.reconstruct(polygons);
+    auto t1 = std::chrono::steady_clock::now();
+
+    pcl::OrganizedEdgeBase<pcl::PointXYZ, pcl::Label> edges;
+    edges.setInputCloud(cloud);
+    edges.setDepthDisconThreshold(0.02f);
+    edges.setMaxSearchNeighbors(50);
+    edges.setEdgeType(edges.EDGELABEL_NAN_BOUNDARY | edges.EDGELABEL_OCCLUDING |
+                      edges.EDGELABEL_OCCLUDED);
+    pcl::PointCloud<pcl::Label> labels;
+    std::vector<pcl::PointIndices> label_indices;
+    edges.compute(labels, label_indices);
+    auto t2 = std::chrono::steady_clock::now();
+
+    size_t edge_pixels = 0;
+    for (const auto& l : label_indices) edge_pixels += l.indices.size();
+    const auto ms = [](auto a, auto b) {
+      return std::chrono::duration<double, std::milli>(b - a).count();
+    };
+    std::printf("%s %.3f %.3f %zu %zu\n", argv[i], ms(t0, t1), ms(t1, t2), polygons.size(),
+                edge_pixels);
+  }
+  return 0;
+}
