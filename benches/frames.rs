@@ -11,14 +11,14 @@
 //! ```text
 //! cargo bench --bench frames                          # 3 runs, jobs 1 and 2, 60 synth frames
 //! cargo bench --bench frames -- --runs 5 --synth 60 --jobs 1,2
-//! cargo bench --bench frames -- --keep /tmp/frames    # only write the frames (for profiling)
+//! cargo bench --bench frames -- --keep /tmp/frames    # only write the synthetic frames (for profiling)
 //! ```
 //!
 //! The real frames are read from `$LACUNA_SHARED/data/real/multiview/
 //! 7scenes_tsdf_fusion/frames` (default `LACUNA_SHARED=../shared`, the shared folder
-//! beside the repository). Their 16-bit PNG depth (millimetres, 0 = no reading) is
-//! converted once into EXR (metres) before timing; the 7-Scenes intrinsics
-//! (fx = fy = 585, cx = 320, cy = 240) are passed as reader parameters.
+//! beside the repository) as the 16-bit PNG depth images they are (millimetres,
+//! 0 = no reading, the PNG reader's defaults), with the 7-Scenes intrinsics
+//! (fx = fy = 585, cx = 320, cy = 240) as reader parameters.
 //!
 //! The synthetic frames (seeds 0-) are 640 x 480 views of a wall behind six spheres
 //! seen by a structured-light sensor (a shadow beside every sphere) with eight
@@ -30,8 +30,8 @@ use std::process::Command;
 use std::time::Instant;
 
 use lacuna::config::Config;
-use lacuna::io::atomic::Target;
 use lacuna::io::Input;
+use lacuna::io::atomic::Target;
 use lacuna::pipeline::{Job, run};
 use lacuna::synth::fixtures::Rng;
 use lacuna::synth::raycast::{Frame, Placed, Shape};
@@ -54,43 +54,33 @@ fn config(real: bool) -> Config {
     c
 }
 
-/// Decodes a 16-bit grayscale PNG into depths in metres (`value / 1000`).
-fn read_png_depth(path: &Path) -> (u32, u32, Vec<f32>) {
-    let file = std::fs::File::open(path).expect("open the PNG");
-    let decoder = png::Decoder::new(std::io::BufReader::new(file));
-    let mut reader = decoder.read_info().expect("PNG header");
-    let mut buf = vec![0; reader.output_buffer_size().expect("PNG size")];
-    let info = reader.next_frame(&mut buf).expect("PNG data");
-    assert_eq!(info.bit_depth, png::BitDepth::Sixteen, "{}", path.display());
-    let depth = buf[..info.buffer_size()]
-        .chunks_exact(2)
-        .map(|b| u16::from_be_bytes([b[0], b[1]]) as f32 / 1000.0)
-        .collect();
-    (info.width, info.height, depth)
+/// The folder of the real frames.
+fn real_frames() -> PathBuf {
+    shared().join("data/real/multiview/7scenes_tsdf_fusion/frames")
 }
 
-/// Writes the real frames as EXR into `dir`; returns how many.
-fn prepare_real(dir: &Path) -> usize {
-    let src = shared().join("data/real/multiview/7scenes_tsdf_fusion/frames");
-    let mut pngs: Vec<PathBuf> = std::fs::read_dir(&src)
-        .unwrap_or_else(|e| panic!("{}: {e} (set LACUNA_SHARED)", src.display()))
+/// The frames of a batch: the real frames' 16-bit PNG depth images, or the
+/// synthetic frames' EXR files, sorted.
+fn inputs(dir: &Path, real: bool) -> Vec<PathBuf> {
+    let mut inputs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e} (set LACUNA_SHARED)", dir.display()))
         .map(|e| e.expect("entry").path())
-        .filter(|p| p.to_string_lossy().ends_with(".depth.png"))
+        .filter(|p| {
+            let name = p.to_string_lossy();
+            if real {
+                name.ends_with(".depth.png")
+            } else {
+                name.ends_with(".exr")
+            }
+        })
         .collect();
-    pngs.sort();
-    for p in &pngs {
-        let (w, h, depth) = read_png_depth(p);
-        let exr = lacuna::synth::encode_exr(w, h, &depth).expect("encode the EXR");
-        let name = p.file_name().unwrap_or_default().to_string_lossy();
-        let stem = name.trim_end_matches(".depth.png");
-        std::fs::write(dir.join(format!("{stem}.exr")), exr).expect("write the EXR");
-    }
-    pngs.len()
+    inputs.sort();
+    inputs
 }
 
 /// The synthetic many-hole scene of `seed`.
 pub fn many_hole_scene(seed: u64) -> Scene {
-    let mut rng = Rng::new(seed ^ 0xF4A3_E5);
+    let mut rng = Rng::new(seed ^ 0x00F4_A3E5);
     let mut r = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
     let sensor = Sensor {
         width: 640,
@@ -154,16 +144,10 @@ fn prepare_synth(dir: &Path, count: usize) {
     }
 }
 
-/// One batch over the EXR frames in `dir`, report to `report`: prints wall seconds.
+/// One batch over the frames in `dir`, report to `report`: prints wall seconds.
 fn child(dir: &Path, real: bool, jobs: usize, report: &Path) {
-    let mut inputs: Vec<PathBuf> = std::fs::read_dir(dir)
-        .expect("frames")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "exr"))
-        .collect();
-    inputs.sort();
     let job = Job {
-        inputs: inputs.into_iter().map(Input::Path).collect(),
+        inputs: inputs(dir, real).into_iter().map(Input::Path).collect(),
         ply: None,
         png: None,
         report: Some(Target::Path(report.to_path_buf())),
@@ -206,12 +190,8 @@ fn frame_stats(report: &Path) -> FrameStats {
     for r in lacuna::io::report::parse_reports(&text).expect("report JSON") {
         for v in r["views"].as_array().into_iter().flatten() {
             let t = |k: &str| v["timings"][k].as_f64().unwrap_or(f64::NAN);
-            s.stages.push([
-                t("read"),
-                t("triangulate"),
-                t("detect"),
-                t("characterize"),
-            ]);
+            s.stages
+                .push([t("read"), t("triangulate"), t("detect"), t("characterize")]);
             let holes = v["holes"].as_array().map_or(&[][..], |h| h.as_slice());
             s.holes.push(holes.len() as f64);
             let points: f64 = holes
@@ -266,16 +246,12 @@ fn main() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let keep = opt("--keep").map(PathBuf::from);
     let root = keep.clone().unwrap_or_else(|| tmp.path().to_path_buf());
-    let (real_dir, synth_dir) = (root.join("real"), root.join("synth"));
-    std::fs::create_dir_all(&real_dir).expect("real dir");
+    let (real_dir, synth_dir) = (real_frames(), root.join("synth"));
     std::fs::create_dir_all(&synth_dir).expect("synth dir");
-    let real_count = prepare_real(&real_dir);
+    let real_count = inputs(&real_dir, true).len();
     prepare_synth(&synth_dir, synth);
     if keep.is_some() {
-        println!(
-            "wrote {real_count} real and {synth} synthetic frames under {}",
-            root.display()
-        );
+        println!("wrote {synth} synthetic frames under {}", root.display());
         return;
     }
     let exe = std::env::current_exe().expect("own path");

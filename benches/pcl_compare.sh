@@ -7,8 +7,7 @@
 #   bash benches/pcl_compare.sh            # needs Debian's libpcl-dev; skips otherwise
 #
 # Frames: $LACUNA_SHARED/data/real/multiview/7scenes_tsdf_fusion/frames (default
-# LACUNA_SHARED=../shared). lacuna reads them as EXR converted by the frames bench
-# (`cargo bench --bench frames -- --keep DIR`), until the PNG reader lands.
+# LACUNA_SHARED=../shared), read by both as the 16-bit PNG depth images they are.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SHARED=${LACUNA_SHARED:-../shared}
@@ -21,25 +20,20 @@ if ! pkg-config --exists pcl_surface-1.13 2>/dev/null && ! ls /usr/include/pcl-*
 fi
 mkdir -p "$OUT"
 PCL_INC=$(ls -d /usr/include/pcl-* | head -1)
-VTK_INC=$(ls -d /usr/include/vtk-* | head -1)
 if [ ! -x "$OUT/pcl_frames" ] || [ benches/pcl/pcl_frames.cpp -nt "$OUT/pcl_frames" ]; then
-  g++ -O2 -std=c++17 -I"$PCL_INC" -I"$VTK_INC" -I/usr/include/eigen3 \
+  g++ -O2 -std=c++17 -I"$PCL_INC" -I/usr/include/eigen3 \
     benches/pcl/pcl_frames.cpp -o "$OUT/pcl_frames" \
-    -lpcl_surface -lpcl_features -lpcl_search -lpcl_kdtree -lpcl_common \
-    $(ls /usr/lib/x86_64-linux-gnu/libvtkIOImage*.so /usr/lib/x86_64-linux-gnu/libvtkCommonCore*.so \
-         /usr/lib/x86_64-linux-gnu/libvtkCommonDataModel*.so /usr/lib/x86_64-linux-gnu/libvtkCommonExecutionModel*.so 2>/dev/null | head -4) \
-    -llz4 -lpthread
+    -lpcl_surface -lpcl_features -lpcl_search -lpcl_kdtree -lpcl_common -lpng16
 fi
 cargo build --release -q
-cargo bench --bench frames -q -- --keep "$OUT/frames" --synth 0 >/dev/null
 median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 taskset -c "$CORE" "$OUT/pcl_frames" 585 585 320 240 "$FRAMES"/*.depth.png > "$OUT/pcl.txt"
 mesh=$(awk '{print $2}' "$OUT/pcl.txt" | median)
 edges=$(awk '{print $3}' "$OUT/pcl.txt" | median)
 both=$(awk '{print $2 + $3}' "$OUT/pcl.txt" | median)
-n=$(ls "$OUT"/frames/real/*.exr | wc -l)
+n=$(ls "$FRAMES"/*.depth.png | wc -l)
 start=$(date +%s.%N)
-taskset -c "$CORE" ./target/release/lacuna detect "$OUT"/frames/real/*.exr --fx 585 --fy 585 --cx 320 --cy 240 \
+taskset -c "$CORE" ./target/release/lacuna detect "$FRAMES"/*.depth.png --fx 585 --fy 585 --cx 320 --cy 240 \
   --jobs 1 --report "$OUT/lacuna.jsonl" 2>/dev/null
 end=$(date +%s.%N)
 lacuna=$(echo "($end - $start) * 1000 / $n" | bc -l)

@@ -13,8 +13,8 @@ use crate::cpu_time::ThreadTime;
 use crate::detect::{ViewDetection, detect_view};
 use crate::geom::Boxes;
 use crate::holes::{Detection, Hole};
-use crate::mesh::{Mesher, TriangulateError};
 use crate::mesh::projection::range_of;
+use crate::mesh::{Mesher, TriangulateError};
 use crate::outcome::{HoleOutcome, MeshStats, ViewOutcome, ViewTimings};
 use crate::view::{P3, Projection, RangeView};
 

@@ -15,32 +15,34 @@
 #include <vector>
 
 #include <pcl/features/organized_edge_detection.h>
-#include <pcl/io/png_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/surface/organized_fast_mesh.h>
-#include <vtkImageData.h>
-#include <vtkPNGReader.h>
-#include <vtkSmartPointer.h>
+#include <png.h>
 
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 
+// A 16-bit grayscale PNG (millimetres, 0 = no reading) as an organized cloud.
 static Cloud::Ptr read_depth(const char* path, double fx, double fy, double cx, double cy) {
-  auto reader = vtkSmartPointer<vtkPNGReader>::New();
-  reader->SetFileName(path);
-  reader->Update();
-  vtkImageData* image = reader->GetOutput();
-  int dims[3];
-  image->GetDimensions(dims);
-  const int w = dims[0], h = dims[1];
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&image, path)) {
+    std::fprintf(stderr, "%s: %s\n", path, image.message);
+    std::exit(1);
+  }
+  image.format = PNG_FORMAT_LINEAR_Y;  // 16-bit linear gray, host byte order
+  std::vector<png_uint_16> depth(PNG_IMAGE_SIZE(image) / 2);
+  if (!png_image_finish_read(&image, nullptr, depth.data(), 0, nullptr)) {
+    std::fprintf(stderr, "%s: %s\n", path, image.message);
+    std::exit(1);
+  }
+  const int w = image.width, h = image.height;
   Cloud::Ptr cloud(new Cloud(w, h));
   cloud->is_dense = false;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
-      // VTK's image rows run bottom-up.
-      const auto* p = static_cast<unsigned short*>(image->GetScalarPointer(u, h - 1 - v, 0));
-      const float z = *p / 1000.0f;
+      const float z = depth[v * w + u] / 1000.0f;
       auto& q = cloud->at(u, v);
       if (z > 0.0f) {
         q.x = static_cast<float>((u - cx) * z / fx);

@@ -197,7 +197,8 @@ impl Pinhole {
         let z = p[2];
         let r = ((p[0] / z).powi(2) + (p[1] / z).powi(2) + 1.0).sqrt();
         let t = radius / z;
-        if !(t < 0.5) {
+        // Also refuses NaN.
+        if t.is_nan() || t >= 0.5 {
             return None;
         }
         // z d / (r + d) > radius  <=>  d > r t / (1 - t).
@@ -696,7 +697,7 @@ impl Domain {
         let (points, ranges) = finite_pairs(points);
         let pixel = |&[x, y]: &[f64; 2]| {
             (x.fract() == 0.0 && y.fract() == 0.0 && x >= 0.0 && y >= 0.0)
-                .then(|| [x as u32, y as u32])
+                .then_some([x as u32, y as u32])
                 .filter(|&[u, v]| u < width && v < height)
         };
         let pixels: Option<Vec<[u32; 2]>> = points.iter().map(pixel).collect();
@@ -800,7 +801,12 @@ mod tests {
     #[test]
     fn ties_go_to_the_lower_index() {
         // Four points at the same distance from the query.
-        let pts = vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]];
+        let pts = vec![
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+        ];
         let s = Surface::new(pts);
         let n: Vec<usize> = s.nearest([0.0; 3], 2).iter().map(|n| n.index).collect();
         assert_eq!(n, vec![0, 1]);
@@ -819,15 +825,19 @@ mod tests {
         let (grid, tree) = (Domain::organized(pts.clone(), 40, 30), Domain::new(pts));
         assert!(matches!(grid.index, DomainIndex::Pixels(_)));
         for i in 0..2000 {
-            let q = [
-                (i % 97) as f64 * 0.43 - 1.0,
-                (i / 97) as f64 * 1.5 - 1.0,
-            ];
+            let q = [(i % 97) as f64 * 0.43 - 1.0, (i / 97) as f64 * 1.5 - 1.0];
             for r in [0.5, 0.75, 2.0] {
-                assert_eq!(grid.nearest_within(q, r), tree.nearest_within(q, r), "{q:?} {r}");
+                assert_eq!(
+                    grid.nearest_within(q, r),
+                    tree.nearest_within(q, r),
+                    "{q:?} {r}"
+                );
             }
             // Half-pixel positions: ties between two or four pixels.
-            let h = [(i % 40) as f64 + 0.5, (i / 40 % 30) as f64 + 0.5 * (i % 2) as f64];
+            let h = [
+                (i % 40) as f64 + 0.5,
+                (i / 40 % 30) as f64 + 0.5 * (i % 2) as f64,
+            ];
             assert_eq!(grid.nearest_within(h, 0.75), tree.nearest_within(h, 0.75));
         }
     }
