@@ -23,6 +23,8 @@
 //! as one batch with `--jobs` workers, with the report only and with annotated PLY
 //! files too, for each mesher: frames per second, medians of the runs.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
@@ -183,21 +185,9 @@ fn child_frames(dir: &Path, mesher: &str, ply: bool, jobs: usize) {
     let mut config = Config::default();
     config.detect.triangulate.mesher =
         Some(lacuna::choice::parse("mesher", mesher).expect("mesher"));
-    let job = Job {
-        inputs: inputs.into_iter().map(Input::Path).collect(),
-        ply: ply.then(|| PlyOutput::Dir(out.path().to_path_buf())),
-        png: None,
-        report: Some(Target::Path(out.path().join("r.jsonl"))),
-        config,
-        jobs,
-        ascii: false,
-        scalar_prefix: false,
-        explain: false,
-        timings: true,
-    };
-    let t0 = Instant::now();
-    run(&job, &mut |_| {}).expect("run");
-    println!("{}", t0.elapsed().as_secs_f64());
+    let ply = ply.then(|| PlyOutput::Dir(out.path().to_path_buf()));
+    let seconds = common::timed_batch(inputs, ply, out.path().join("r.jsonl"), config, jobs);
+    println!("{seconds}");
 }
 
 /// The `--frames` table.

@@ -25,14 +25,12 @@
 //! dark ragged patches (dropouts) on the wall: about 14-20 holes per frame, many of
 //! them with islands or long ragged contours.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::Instant;
 
 use lacuna::config::Config;
-use lacuna::io::Input;
-use lacuna::io::atomic::Target;
-use lacuna::pipeline::{Job, run};
 use lacuna::synth::fixtures::Rng;
 use lacuna::synth::raycast::{Frame, Placed, Shape};
 use lacuna::synth::scene::{Object, Patch, PatchKind, Scene, Sensor, wall};
@@ -146,21 +144,14 @@ fn prepare_synth(dir: &Path, count: usize) {
 
 /// One batch over the frames in `dir`, report to `report`: prints wall seconds.
 fn child(dir: &Path, real: bool, jobs: usize, report: &Path) {
-    let job = Job {
-        inputs: inputs(dir, real).into_iter().map(Input::Path).collect(),
-        ply: None,
-        png: None,
-        report: Some(Target::Path(report.to_path_buf())),
-        config: config(real),
+    let seconds = common::timed_batch(
+        inputs(dir, real),
+        None,
+        report.to_path_buf(),
+        config(real),
         jobs,
-        ascii: false,
-        scalar_prefix: false,
-        explain: false,
-        timings: true,
-    };
-    let t0 = Instant::now();
-    run(&job, &mut |_| {}).expect("run");
-    println!("{}", t0.elapsed().as_secs_f64());
+    );
+    println!("{seconds}");
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

@@ -97,8 +97,8 @@ impl<const D: usize> Tree<D> {
             .collect()
     }
 
-    /// The `k` nearest items to `p` in [`by_distance`] order over `points`
-    /// (item `i` is `points[i]`), the `index` of each mapped by `map`. Exact
+    /// The `k` nearest items to `p` in [`by_distance`] order, item `i` being
+    /// point `points[map(i)]` (the tree may hold a subset of `points`). Exact
     /// ties at the k-th place are settled by index: the tree's own answer is
     /// widened to every point as near as its (k+1)-th.
     fn nearest(
@@ -111,9 +111,12 @@ impl<const D: usize> Tree<D> {
         let (Some(tree), Some(n)) = (&self.tree, NonZeroUsize::new(k + 1)) else {
             return Vec::new();
         };
-        let with_distance = |item: u32| Neighbour {
-            index: map(item),
-            distance_sq: dist_sq(&points[item as usize], p),
+        let with_distance = |item: u32| {
+            let index = map(item);
+            Neighbour {
+                index,
+                distance_sq: dist_sq(&points[index], p),
+            }
         };
         let mut found: Vec<Neighbour> = tree
             .query(p)
@@ -515,7 +518,7 @@ impl Surface {
             } => {
                 let margin = boxes.margin(&p);
                 if margin >= 0.0 {
-                    let found = self.near_nearest(tree, map, &p, k);
+                    let found = tree.nearest(&self.points, &p, k, |i| map[i as usize] as usize);
                     // Exact when the k-th lies within the margin: all left out are farther.
                     if found.len() == k
                         && found
@@ -531,43 +534,6 @@ impl Surface {
                 .window_nearest(map, camera, &p, k)
                 .unwrap_or_else(|| all(self.full(full))),
         }
-    }
-
-    /// [`Tree::nearest`] over the restricted tree of [`Index::Near`].
-    fn near_nearest(&self, tree: &Tree<3>, map: &[u32], p: &P3, k: usize) -> Vec<Neighbour> {
-        let Some(t) = &tree.tree else {
-            return Vec::new();
-        };
-        let Some(n) = NonZeroUsize::new(k + 1) else {
-            return Vec::new();
-        };
-        let with_distance = |item: u32| {
-            let index = map[item as usize] as usize;
-            Neighbour {
-                index,
-                distance_sq: dist_sq(&self.points[index], p),
-            }
-        };
-        let mut found: Vec<Neighbour> = t
-            .query(p)
-            .nearest_n::<SquaredEuclidean<f64>>(n)
-            .execute()
-            .into_iter()
-            .map(|r| with_distance(r.item))
-            .collect();
-        found.sort_unstable_by(by_distance);
-        if found.len() > k {
-            let (kth, next) = (found[k - 1].distance_sq, found[k].distance_sq);
-            if next <= kth * (1.0 + 4.0 * SLACK) {
-                found = tree
-                    .within(p, next.sqrt())
-                    .into_iter()
-                    .map(with_distance)
-                    .collect();
-            }
-        }
-        first_k(&mut found, k);
-        found
     }
 
     /// The k nearest from growing pixel windows; `None` when no window up to
