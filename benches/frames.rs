@@ -32,7 +32,7 @@ use std::process::Command;
 
 use lacuna::config::Config;
 use lacuna::synth::fixtures::Rng;
-use lacuna::synth::raycast::{Frame, Placed, Shape};
+use lacuna::synth::raycast::{Frame, Shape};
 use lacuna::synth::scene::{Object, Patch, PatchKind, Scene, Sensor, wall};
 
 /// The 7-Scenes intrinsics (`camera-intrinsics.txt`).
@@ -101,16 +101,13 @@ pub fn many_hole_scene(seed: u64) -> Scene {
         let (col, row) = ((i % 3) as f64, (i / 3) as f64);
         let x = (-0.6 + 0.6 * col + r(-0.1, 0.1)) * z * tan_h;
         let y = (-0.45 + 0.9 * row + r(-0.1, 0.1)) * z * tan_h * aspect;
-        objects.push(Object {
-            name: "sphere".into(),
-            placed: Placed {
-                shape: Shape::Sphere {
-                    radius: r(0.1, 0.22),
-                },
-                frame: Frame::new([x, y, z], 0.0, 0.0, 0.0),
+        objects.push(Object::new(
+            "sphere",
+            Shape::Sphere {
+                radius: r(0.1, 0.22),
             },
-            patches: Vec::new(),
-        });
+            Frame::new([x, y, z], 0.0, 0.0, 0.0),
+        ));
     }
     for _ in 0..8 {
         let (fu, fv) = (r(-0.85, 0.85), r(-0.8, 0.8));
