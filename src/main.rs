@@ -41,6 +41,9 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // A panic is caught per input (lacuna::isolate) and reported in one line.
+    lacuna::isolate::install_quiet_hook();
+    cli::remove_temporaries_on_signals();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Detect(a) => cli::detect::detect(a),

@@ -28,6 +28,7 @@ use crate::config::Config;
 use crate::cpu_time::ThreadTime;
 use crate::io::atomic::{Target, stage, write_atomic};
 use crate::io::{self, Input};
+use crate::isolate;
 use crate::outcome::ViewOutcome;
 use crate::stages::{CharacterizedHole, DetectedView, assemble, characterize_stage, detect_stage};
 use crate::view::RangeView;
@@ -210,6 +211,15 @@ const PNG: OutputKind = OutputKind {
     ext: "png",
 };
 
+/// Whether the file at `p` starts with `LASF` (LAS/LAZ).
+fn starts_with_lasf(p: &Path) -> bool {
+    let mut head = [0u8; 4];
+    std::fs::File::open(p)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+        .is_ok()
+        && &head == b"LASF"
+}
+
 /// `base` with `.name` inserted before the extension (`ext` when it has none).
 fn with_view_name(base: &Path, name: &str, ext: &str) -> PathBuf {
     let stem = base
@@ -240,7 +250,41 @@ impl Job {
             ));
         }
         self.check_dest(self.png.as_ref(), &PNG, several)?;
-        self.check_dest(self.ply.as_ref(), &PLY, several)
+        self.check_dest(self.ply.as_ref(), &PLY, several)?;
+        crate::plan::check(&self.inputs, &self.planned_outputs())
+            .map_err(|e| RunError::Outputs(e.to_string()))
+    }
+
+    /// Every output of the run, per input, for [`crate::plan::check`].
+    fn planned_outputs(&self) -> Vec<crate::plan::Planned> {
+        use crate::plan::{Planned, PlannedTarget};
+        let planned = |flag, target: &Target, views| Planned {
+            flag,
+            target: match target {
+                Target::Stdout => PlannedTarget::Stdout,
+                Target::Path(p) => PlannedTarget::File(p.clone()),
+            },
+            views,
+        };
+        let mut out = Vec::new();
+        if let Some(r) = &self.report {
+            out.push(planned("--report", r, false));
+        }
+        let split = self.config.read.split_by == io::SplitBy::Source;
+        for (file, input) in self.inputs.iter().enumerate() {
+            // Only LAS/LAZ inputs have several views (one per point source id).
+            let views = split
+                && match input {
+                    Input::Path(p) => starts_with_lasf(p),
+                    Input::Stdin => false,
+                };
+            for (dest, kind) in [(self.ply.as_ref(), &PLY), (self.png.as_ref(), &PNG)] {
+                if let Ok(Some(t)) = self.output_target(dest, kind, file, None, 1) {
+                    out.push(planned(kind.flag, &t, views));
+                }
+            }
+        }
+        out
     }
 
     /// Checks one file destination against the inputs.
@@ -359,9 +403,10 @@ enum ReportSink {
         path: PathBuf,
         file: std::fs::File,
     },
+    /// A regular file, through a temporary file created at the first write.
     File {
         path: PathBuf,
-        tmp: tempfile::NamedTempFile,
+        tmp: Option<io::atomic::TempFile>,
     },
 }
 
@@ -382,10 +427,7 @@ impl ReportSink {
                     .map_err(err)?,
                 path: p,
             },
-            io::atomic::Destination::Replace(p) => ReportSink::File {
-                tmp: io::atomic::temporary_beside(&p).map_err(err)?,
-                path: p,
-            },
+            io::atomic::Destination::Replace(p) => ReportSink::File { tmp: None, path: p },
         })
     }
 
@@ -393,7 +435,14 @@ impl ReportSink {
         let (path, result) = match self {
             ReportSink::Stdout => return write_atomic(&Target::Stdout, bytes),
             ReportSink::InPlace { path, file } => (path, file.write_all(bytes)),
-            ReportSink::File { path, tmp } => (path, tmp.write_all(bytes)),
+            ReportSink::File { path, tmp } => {
+                let result = match tmp {
+                    Some(t) => t.write_all(bytes),
+                    None => io::atomic::TempFile::beside(path)
+                        .and_then(|t| tmp.insert(t).write_all(bytes)),
+                };
+                (path, result)
+            }
         };
         result.map_err(|source| io::atomic::WriteError {
             path: path.display().to_string(),
@@ -402,14 +451,17 @@ impl ReportSink {
     }
 
     fn finish(self) -> Result<(), io::atomic::WriteError> {
-        if let ReportSink::File { path, tmp } = self {
-            let err = |source| io::atomic::WriteError {
+        match self {
+            ReportSink::File {
+                path,
+                tmp: Some(tmp),
+            } => tmp.publish(&path).map_err(|source| io::atomic::WriteError {
                 path: path.display().to_string(),
                 source,
-            };
-            io::atomic::publish(tmp, &path).map_err(err)?;
+            }),
+            ReportSink::File { path, tmp: None } => write_atomic(&Target::Path(path), b""),
+            _ => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -458,56 +510,64 @@ fn finish_file(
 ) -> Result<(), RunError> {
     let input = job.inputs[file].display_name();
     let several = job.inputs.len() > 1;
-    let outcome: Result<Vec<ViewOutcome>, String> = match slot.failed {
-        Some(e) => Err(e),
-        None => Ok(slot
-            .views
-            .into_values()
-            .filter_map(|v| {
-                let results = v.results.into_iter().flatten().collect();
-                v.detected.map(|d| assemble(d, results))
-            })
-            .collect()),
-    };
-    let written = outcome.and_then(|views| {
-        // Write every PLY and PNG first (to temporary files beside their targets),
-        // and make them visible only when all succeeded, so that a failure leaves no
-        // file behind.
-        let mut staged = Vec::new();
-        for o in &views {
-            let target = |dest: Option<&PlyOutput>, kind: &OutputKind| {
-                job.output_target(dest, kind, file, o.view.name.as_deref(), views.len())
-                    .map_err(|e| format!("{input}: {e}"))
+    let written = {
+        let _working = isolate::working_on(&input);
+        isolate::catch("write", || {
+            isolate::inject("write");
+            let outcome: Result<Vec<ViewOutcome>, String> = match slot.failed {
+                Some(e) => Err(e),
+                None => Ok(slot
+                    .views
+                    .into_values()
+                    .filter_map(|v| {
+                        let results = v.results.into_iter().flatten().collect();
+                        v.detected.map(|d| assemble(d, results))
+                    })
+                    .collect()),
             };
-            if let Some(t) = target(job.ply.as_ref(), &PLY)? {
-                let options = crate::io::annotated_ply::PlyOptions {
-                    ascii: job.ascii,
-                    scalar_prefix: job.scalar_prefix,
-                };
-                let mut fill =
-                    |w: &mut dyn std::io::Write| crate::io::annotated_ply::write_to(o, &options, w);
-                staged.push(stage(&t, &mut fill).map_err(|e| e.to_string())?);
-            }
-            if let Some(t) = target(job.png.as_ref(), &PNG)? {
-                let title = match &o.view.name {
-                    Some(n) => format!("{input} [{n}]"),
-                    None => input.clone(),
-                };
-                let params = crate::render::overlay::Params {
-                    title: Some(title),
-                    ..Default::default()
-                };
-                let png = crate::render::overlay::png(o, &params);
-                let png = png.map_err(|e| format!("{input}: {e}"))?;
-                let mut fill = |w: &mut dyn std::io::Write| w.write_all(&png);
-                staged.push(stage(&t, &mut fill).map_err(|e| e.to_string())?);
-            }
-        }
-        for s in staged {
-            s.commit().map_err(|e| e.to_string())?;
-        }
-        Ok(views)
-    });
+            outcome.and_then(|views| {
+                // Write every PLY and PNG first (to temporary files beside their targets),
+                // and make them visible only when all succeeded, so that a failure leaves no
+                // file behind.
+                let mut staged = Vec::new();
+                for o in &views {
+                    let target = |dest: Option<&PlyOutput>, kind: &OutputKind| {
+                        job.output_target(dest, kind, file, o.view.name.as_deref(), views.len())
+                            .map_err(|e| format!("{input}: {e}"))
+                    };
+                    if let Some(t) = target(job.ply.as_ref(), &PLY)? {
+                        let options = crate::io::annotated_ply::PlyOptions {
+                            ascii: job.ascii,
+                            scalar_prefix: job.scalar_prefix,
+                        };
+                        let mut fill = |w: &mut dyn std::io::Write| {
+                            crate::io::annotated_ply::write_to(o, &options, w)
+                        };
+                        staged.push(stage(&t, &mut fill).map_err(|e| e.to_string())?);
+                    }
+                    if let Some(t) = target(job.png.as_ref(), &PNG)? {
+                        let title = match &o.view.name {
+                            Some(n) => format!("{input} [{n}]"),
+                            None => input.clone(),
+                        };
+                        let params = crate::render::overlay::Params {
+                            title: Some(title),
+                            ..Default::default()
+                        };
+                        let png = crate::render::overlay::png(o, &params);
+                        let png = png.map_err(|e| format!("{input}: {e}"))?;
+                        let mut fill = |w: &mut dyn std::io::Write| w.write_all(&png);
+                        staged.push(stage(&t, &mut fill).map_err(|e| e.to_string())?);
+                    }
+                }
+                for s in staged {
+                    s.commit().map_err(|e| e.to_string())?;
+                }
+                Ok(views)
+            })
+        })
+        .unwrap_or_else(|e| Err(format!("{input}: {e}")))
+    };
     sink.summary.files += 1;
     match written {
         Ok(views) => {
@@ -548,16 +608,26 @@ fn finish_file(
 fn reader(inputs: Vec<Input>, config: Config, tx: Sender<ToDetect>) {
     for (file, input) in inputs.iter().enumerate() {
         let t0 = ThreadTime::now();
-        let msg = match io::read_views(input, &config.read) {
+        let name = input.display_name();
+        let _working = isolate::working_on(&name);
+        let read = isolate::catch("read", || {
+            isolate::inject("read");
+            io::read_views(input, &config.read)
+        });
+        let msg = match read {
             Err(e) => vec![ToDetect::Failed {
+                file,
+                error: format!("{name}: {e}"),
+            }],
+            Ok(Err(e)) => vec![ToDetect::Failed {
                 file,
                 error: e.to_string(),
             }],
-            Ok(views) if views.is_empty() => vec![ToDetect::Failed {
+            Ok(Ok(views)) if views.is_empty() => vec![ToDetect::Failed {
                 file,
-                error: format!("{}: no view in the file", input.display_name()),
+                error: format!("{name}: no view in the file"),
             }],
-            Ok(views) => {
+            Ok(Ok(views)) => {
                 let count = views.len();
                 let read_seconds = t0.elapsed();
                 views
@@ -602,12 +672,18 @@ fn detector(
                 read_seconds,
             } => {
                 let name = view.name.clone();
-                match detect_stage(*view, &config, read_seconds, parallel) {
+                let input = inputs[file].display_name();
+                let _working = isolate::working_on(&input);
+                let detected = isolate::catch("detect", || {
+                    isolate::inject("detect");
+                    detect_stage(*view, &config, read_seconds, parallel).map_err(|e| e.to_string())
+                });
+                match detected.unwrap_or_else(|e| Err(e.to_string())) {
                     Err(e) => {
                         let view = name.map_or_else(String::new, |n| format!(" [{n}]"));
                         out.send(ToCollect::Failed {
                             file,
-                            error: format!("{}{view}: {e}", inputs[file].display_name()),
+                            error: format!("{input}{view}: {e}"),
                         })
                         .is_ok()
                     }
@@ -644,20 +720,34 @@ fn detector(
     }
 }
 
-fn characterizer(config: Arc<Config>, rx: Receiver<ContourJob>, out: Sender<ToCollect>) {
+fn characterizer(
+    inputs: Arc<Vec<Input>>,
+    config: Arc<Config>,
+    rx: Receiver<ContourJob>,
+    out: Sender<ToCollect>,
+) {
     for job in rx {
-        let result = Box::new(characterize_stage(&job.shared, job.hole, &config));
+        let input = inputs[job.file].display_name();
+        let _working = isolate::working_on(&input);
+        let result = isolate::catch("characterize", || {
+            isolate::inject("characterize");
+            Box::new(characterize_stage(&job.shared, job.hole, &config))
+        });
         let (file, view, hole) = (job.file, job.view, job.hole);
         drop(job);
-        if out
-            .send(ToCollect::Hole {
+        let msg = match result {
+            Ok(result) => ToCollect::Hole {
                 file,
                 view,
                 hole,
                 result,
-            })
-            .is_err()
-        {
+            },
+            Err(e) => ToCollect::Failed {
+                file,
+                error: format!("{input}: {e}"),
+            },
+        };
+        if out.send(msg).is_err() {
             return;
         }
     }
@@ -700,9 +790,9 @@ pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunE
             scope.spawn(move || detector(inputs, config, rx, jtx, out, jobs > 1));
         }
         for _ in 0..jobs {
-            let config = Arc::clone(&config);
+            let (inputs, config) = (Arc::clone(&inputs), Arc::clone(&config));
             let (rx, out) = (contour_rx.clone(), collect_tx.clone());
-            scope.spawn(move || characterizer(config, rx, out));
+            scope.spawn(move || characterizer(inputs, config, rx, out));
         }
         drop((view_rx, contour_tx, contour_rx, collect_tx));
 
@@ -712,6 +802,9 @@ pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunE
                 Err(e) => report_error = Some(RunError::Write(e)),
             }
         }
+        // Owned by this closure: should the collector panic, the receiver is
+        // dropped while unwinding, so no worker stays blocked on a full channel.
+        let collect_rx = collect_rx;
         let mut files: BTreeMap<usize, FileSlot> = BTreeMap::new();
         let mut next = 0usize;
         for msg in collect_rx.iter() {

@@ -103,8 +103,11 @@ pub fn detect_stage(
     let (surface, domain) = if detection.holes.is_empty() {
         (None, None)
     } else if parallel {
+        let context = crate::isolate::Context::current();
         std::thread::scope(|s| {
             let domain = s.spawn(|| {
+                let _working = context.enter();
+                crate::isolate::inject("index");
                 let t = ThreadTime::now();
                 let d = build_domain();
                 (d, t.elapsed())

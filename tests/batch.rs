@@ -7,21 +7,7 @@ mod common;
 use common::{files_in as outputs, run_with_stdin};
 
 fn plane(n: usize, gap: f64) -> String {
-    let mut pts = Vec::new();
-    for v in 0..n {
-        for u in 0..n {
-            let (x, y) = (u as f64 * 0.01, v as f64 * 0.01);
-            let c = n as f64 * 0.005;
-            if (x - c).hypot(y - c) >= gap {
-                pts.push(format!("{x} {y} 2"));
-            }
-        }
-    }
-    format!(
-        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nend_header\n{}\n",
-        pts.len(),
-        pts.join("\n")
-    )
+    common::plane_ply(n, gap)
 }
 
 fn make_batch(dir: &Path, n: usize) {

@@ -791,45 +791,12 @@ fn exr_deep_is_refused() {
 
 // ---------------------------------------------------------------- LAS / LAZ
 
-/// `(point, source id)` of the LAS fixtures: ids 7 and 1 interleaved.
 fn las_points() -> Vec<(P3, u16)> {
-    (0..7)
-        .map(|i| {
-            let f = i as f64;
-            (
-                [500_000.25 + f, 4_000_000.5 + f * f, 12.125 + 0.5 * f],
-                if i % 2 == 0 { 7 } else { 1 },
-            )
-        })
-        .collect()
+    common::lasfile::points()
 }
 
 fn las_bytes(compressed: bool) -> Vec<u8> {
-    let mut builder = las::Builder::from((1, 2));
-    builder.point_format = las::point::Format::new(0).unwrap();
-    builder.point_format.is_compressed = compressed;
-    let t = |offset| las::Transform {
-        scale: 0.001,
-        offset,
-    };
-    builder.transforms = las::Vector {
-        x: t(500_000.0),
-        y: t(4_000_000.0),
-        z: t(0.0),
-    };
-    let header = builder.into_header().unwrap();
-    let mut w = las::Writer::new(Cursor::new(Vec::new()), header).unwrap();
-    for (p, source) in las_points() {
-        let point = las::Point {
-            x: p[0],
-            y: p[1],
-            z: p[2],
-            point_source_id: source,
-            ..Default::default()
-        };
-        w.write_point(point).unwrap();
-    }
-    w.into_inner().unwrap().into_inner()
+    common::lasfile::bytes(compressed)
 }
 
 #[test]

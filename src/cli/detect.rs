@@ -1,6 +1,7 @@
 //! `lacuna detect`: inputs and outputs of a run, with the parameters of
 //! [`ParamArgs`], into a [`Job`] for [`lacuna::pipeline::run`].
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -144,7 +145,10 @@ pub fn detect(a: &DetectArgs) -> Result<ExitCode> {
     });
     let mut log = |event: Event<'_>| match (event, &bar) {
         (Event::Line(line), Some(b)) => b.println(line),
-        (Event::Line(line), None) => eprintln!("{line}"),
+        // Not eprintln!: it panics when stderr is closed or a broken pipe.
+        (Event::Line(line), None) => {
+            let _ = writeln!(std::io::stderr(), "{line}");
+        }
         (Event::InputDone { done, .. }, Some(b)) => b.set_position(done as u64),
         (Event::InputDone { .. }, None) => {}
     };

@@ -65,6 +65,24 @@ macro_rules! stage_args {
 }
 pub(crate) use stage_args;
 
+/// On SIGINT, SIGTERM or SIGHUP: remove the run's temporary files
+/// (`lacuna::io::atomic`) and exit with status 128 + the signal number, as a
+/// shell reports a process the signal killed.
+pub fn remove_temporaries_on_signals() {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        if let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+            std::thread::spawn(move || {
+                if let Some(signal) = signals.forever().next() {
+                    lacuna::io::atomic::remove_all_and_refuse_new();
+                    std::process::exit(128 + signal);
+                }
+            });
+        }
+    }
+}
+
 /// `what [default: value]`, for help texts whose default comes from a `Default`.
 pub fn dflt(what: &str, value: impl std::fmt::Display) -> String {
     format!("{what} [default: {value}]")

@@ -2,11 +2,16 @@
 //!
 //! One view per file ([`InputKind::Las`]), or with [`SplitBy::Source`] one view per
 //! point source id, ordered by id and named `source-<id>`. Points carry the real
-//! (scaled and offset) coordinates. Points are read in batches of
-//! [`BATCH`] records, so a header announcing more points than the file holds
-//! costs no memory: the read fails at the end of the data. For LAZ, the chunk
-//! table's announced size is checked against the file size first (the `laz`
-//! crate reserves room for it).
+//! (scaled and offset) coordinates.
+//!
+//! Hostile files: the `las` and `laz` crates allocate what the file announces
+//! before reading it (a VLR or EVLR body, the chunk table, a LAZ layer, a batch
+//! of points). So before either crate sees the bytes, [`check_layout`] walks
+//! the header, every VLR, every EVLR, the LAZ item list and the layered LAZ
+//! chunks, and checks every length, count and offset against the file's size:
+//! a forged one is refused with `LAS: <field> of <n> exceeds the file (<size>
+//! bytes)`, and nothing larger than the file is ever allocated. Points are then
+//! decoded in batches of at most [`BATCH_BYTES`], whatever the point count says.
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -16,8 +21,17 @@ use ::las::{PointDataBuilder, Reader};
 use super::{ReadError, ReadParams, SplitBy, one_line};
 use crate::view::{InputKind, RangeView, ViewBuilder};
 
-/// Points decoded per batch.
+/// Upper bound of the bytes of one batch of decoded point records.
+pub const BATCH_BYTES: u64 = 16 << 20;
+
+/// Points decoded per batch, at most (fewer for long records).
 pub const BATCH: u64 = 65_536;
+
+/// Points per decoded batch for records of `record_length` bytes: [`BATCH`], or
+/// fewer so that a batch holds at most [`BATCH_BYTES`].
+pub fn batch_points(record_length: u64) -> u64 {
+    (BATCH_BYTES / record_length.max(1)).clamp(1, BATCH)
+}
 
 /// Reads one LAS/LAZ file (already in memory) into its views.
 pub(super) fn read(
@@ -29,17 +43,17 @@ pub(super) fn read(
         path: name.to_string(),
         message,
     };
-    check_laz_chunk_table(&bytes).map_err(err)?;
-    let mut reader = Reader::new(Cursor::new(bytes)).map_err(|e| err(one_line(e)))?;
+    let layout = check_layout(&bytes).map_err(err)?;
+    let mut reader = guarded(|| Reader::new(Cursor::new(bytes))).map_err(err)?;
     let total = reader.header().number_of_points();
+    let batch_points = batch_points(layout.record_length);
     let viewpoint = params.viewpoint.unwrap_or([0.0; 3]);
     let mut views: BTreeMap<u16, ViewBuilder> = BTreeMap::new();
     let mut batch = PointDataBuilder::new().for_header(reader.header()).build();
     let mut read = 0u64;
     while read < total {
-        let n = reader
-            .fill_points(BATCH, &mut batch)
-            .map_err(|e| err(format!("point {read} of {total}: {}", one_line(e))))?;
+        let n = guarded(|| reader.fill_points(batch_points, &mut batch))
+            .map_err(|e| err(format!("point {read} of {total}: {e}")))?;
         if n == 0 {
             return Err(err(format!("file ends at point {read} of {total}")));
         }
@@ -73,66 +87,330 @@ pub(super) fn read(
         .collect()
 }
 
-fn le_u32(bytes: &[u8], at: usize) -> Option<u32> {
-    let b = bytes.get(at..at.checked_add(4)?)?;
-    Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+/// Runs a call into the `las`/`laz` crates: their error, or a panic in them
+/// (a file [`check_layout`] did not foresee), becomes a one-line message.
+fn guarded<T>(f: impl FnOnce() -> ::las::Result<T>) -> Result<T, String> {
+    match crate::isolate::catch("the LAS/LAZ decoder", f) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(one_line(e)),
+        Err(panic) => Err(format!("the LAS/LAZ decoder failed: {}", panic.message)),
+    }
 }
 
-/// For LAZ (point format with the compression bit, 0x80 or 0x40), the point data
-/// starts with the offset of the chunk table, which starts with its version and
-/// number of chunks. Each chunk takes at least one byte of the file, so more
-/// chunks than file bytes is a forged count.
-fn check_laz_chunk_table(bytes: &[u8]) -> Result<(), String> {
-    let Some(&format) = bytes.get(104) else {
-        return Ok(()); // too short: the las crate reports it
-    };
-    if format & 0xC0 == 0 {
-        return Ok(());
+/// What [`check_layout`] found.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Layout {
+    /// Point data record length, bytes.
+    pub record_length: u64,
+    /// Points announced by the header.
+    pub points: u64,
+    /// Whether the points are LAZ-compressed.
+    pub compressed: bool,
+    /// Number of VLRs.
+    pub vlrs: u32,
+    /// Number of EVLRs.
+    pub evlrs: u32,
+}
+
+/// Little-endian reads that fail with "the file ends inside <what>".
+struct Bytes<'a>(&'a [u8]);
+
+impl Bytes<'_> {
+    fn get<const N: usize>(&self, at: u64, what: &str) -> Result<[u8; N], String> {
+        usize::try_from(at)
+            .ok()
+            .and_then(|a| self.0.get(a..a.checked_add(N)?))
+            .map(|b| b.try_into().unwrap_or([0; N]))
+            .ok_or_else(|| {
+                format!(
+                    "the file ends inside the {what} at byte {at} ({} bytes)",
+                    self.0.len()
+                )
+            })
     }
-    let Some(data_start) = le_u32(bytes, 96) else {
-        return Ok(());
-    };
-    let at = data_start as usize;
-    let Some(raw) = bytes.get(at..at.saturating_add(8)) else {
-        return Ok(());
-    };
-    let table = i64::from_le_bytes([
-        raw[0], raw[1], raw[2], raw[3], raw[4], raw[5], raw[6], raw[7],
-    ]);
-    let Some(table) = usize::try_from(table).ok() else {
-        return Ok(()); // -1: no table written; laz finds it at the end
-    };
-    if let Some(chunks) = le_u32(bytes, table.saturating_add(4))
-        && chunks as usize > bytes.len()
-    {
+    fn u8(&self, at: u64, what: &str) -> Result<u8, String> {
+        self.get::<1>(at, what).map(|b| b[0])
+    }
+    fn u16(&self, at: u64, what: &str) -> Result<u16, String> {
+        self.get(at, what).map(u16::from_le_bytes)
+    }
+    fn u32(&self, at: u64, what: &str) -> Result<u32, String> {
+        self.get(at, what).map(u32::from_le_bytes)
+    }
+    fn u64(&self, at: u64, what: &str) -> Result<u64, String> {
+        self.get(at, what).map(u64::from_le_bytes)
+    }
+    fn len(&self) -> u64 {
+        self.0.len() as u64
+    }
+    /// `field of n exceeds the file (size bytes)` unless `start + n <= len`.
+    fn fits(&self, field: &str, start: u64, n: u64) -> Result<(), String> {
+        match start.checked_add(n) {
+            Some(end) if end <= self.len() => Ok(()),
+            _ => Err(self.exceeds(field, n)),
+        }
+    }
+    fn exceeds(&self, field: &str, n: impl std::fmt::Display) -> String {
+        format!("{field} of {n} exceeds the file ({} bytes)", self.len())
+    }
+}
+
+/// VLR header: reserved, user id (16), record id, length (u16), description (32).
+const VLR_HEADER: u64 = 54;
+/// EVLR header: as a VLR's, with a u64 length.
+const EVLR_HEADER: u64 = 60;
+/// The laszip VLR's record id (user id `laszip encoded`).
+const LASZIP_RECORD_ID: u16 = 22204;
+
+/// Checks every length, count and offset of the header, the VLRs, the EVLRs and
+/// the LAZ items and chunks of a LAS/LAZ file against its size, without
+/// allocating. The error is one line (without the `LAS:` prefix).
+///
+/// ```
+/// // 227 bytes of LAS 1.2 header announcing one VLR of 60,000 bytes
+/// let mut b = vec![0u8; 227];
+/// b[..4].copy_from_slice(b"LASF");
+/// b[24] = 1;
+/// b[25] = 2;
+/// b[94..96].copy_from_slice(&227u16.to_le_bytes());
+/// b[96..100].copy_from_slice(&227u32.to_le_bytes());
+/// b[100..104].copy_from_slice(&1u32.to_le_bytes());
+/// b[105..107].copy_from_slice(&20u16.to_le_bytes());
+/// b.extend_from_slice(&[0u8; 54]);
+/// b[227 + 20..227 + 22].copy_from_slice(&60_000u16.to_le_bytes());
+/// let e = lacuna::io::check_las_layout(&b).unwrap_err();
+/// assert_eq!(e, "VLR 0 length of 60000 exceeds the file (281 bytes)");
+/// ```
+pub fn check_layout(bytes: &[u8]) -> Result<Layout, String> {
+    let b = Bytes(bytes);
+    let size = b.len();
+    if size < 227 {
         return Err(format!(
-            "LAZ chunk table announces {chunks} chunks but the file holds {} bytes",
-            bytes.len()
+            "the file holds {size} bytes, less than the 227 of a LAS header"
         ));
     }
-    Ok(())
+    let (major, minor) = (b.u8(24, "header")?, b.u8(25, "header")?);
+    if major != 1 || minor > 4 {
+        return Err(format!("unsupported LAS version {major}.{minor}"));
+    }
+    let version_header: u64 = match minor {
+        0..=2 => 227,
+        3 => 235,
+        _ => 375,
+    };
+    let header_size = u64::from(b.u16(94, "header")?);
+    b.fits("header size", 0, header_size.max(version_header))?;
+    let point_data = u64::from(b.u32(96, "header")?);
+    b.fits("offset to point data", 0, point_data)?;
+    let vlr_count = b.u32(100, "header")?;
+    if u64::from(vlr_count) * VLR_HEADER > size {
+        return Err(b.exceeds("number of VLRs", vlr_count));
+    }
+    let format = b.u8(104, "header")?;
+    let compressed = format & 0xC0 != 0;
+    let record_length = u64::from(b.u16(105, "header")?);
+    let legacy_points = u64::from(b.u32(107, "header")?);
+    let points = if minor >= 4 && legacy_points == 0 {
+        b.u64(247, "header")?
+    } else {
+        legacy_points
+    };
+
+    // The VLRs follow the header; the las crate reads them one after another.
+    let mut at = header_size.max(version_header);
+    let mut laszip = None;
+    for i in 0..vlr_count {
+        b.fits(
+            &format!("VLR {i} header at byte {at}, size"),
+            at,
+            VLR_HEADER,
+        )
+        .map_err(|_| {
+            format!("VLR {i} of {vlr_count} starts past the end of the file ({size} bytes)")
+        })?;
+        let length = u64::from(b.u16(at + 20, "VLR header")?);
+        b.fits(&format!("VLR {i} length"), at + VLR_HEADER, length)?;
+        let user = &bytes[at as usize + 2..at as usize + 18];
+        if user.starts_with(b"laszip encoded") && b.u16(at + 18, "VLR header")? == LASZIP_RECORD_ID
+        {
+            laszip = Some((at + VLR_HEADER, length));
+        }
+        at += VLR_HEADER + length;
+    }
+
+    if !compressed {
+        let data = points.checked_mul(record_length).ok_or_else(|| {
+            b.exceeds(
+                "point count x record length",
+                format!("{points} x {record_length}"),
+            )
+        })?;
+        if data > size - point_data.min(size) {
+            return Err(b.exceeds(
+                "point count x record length",
+                format!("{points} x {record_length} = {data}"),
+            ));
+        }
+    }
+
+    // EVLRs (LAS 1.4): start and count in the header, u64 lengths.
+    let mut evlrs = 0;
+    if minor >= 4 {
+        let start = b.u64(235, "header")?;
+        let count = b.u32(243, "header")?;
+        if start > 0 && count > 0 {
+            b.fits("start of first EVLR", start, EVLR_HEADER)?;
+            if u64::from(count) * EVLR_HEADER > size - start {
+                return Err(b.exceeds("number of EVLRs", count));
+            }
+            let mut at = start;
+            for i in 0..count {
+                b.fits(
+                    &format!("EVLR {i} header at byte {at}, size"),
+                    at,
+                    EVLR_HEADER,
+                )
+                .map_err(|_| {
+                    format!("EVLR {i} of {count} starts past the end of the file ({size} bytes)")
+                })?;
+                let length = b.u64(at + 20, "EVLR header")?;
+                b.fits(&format!("EVLR {i} length"), at + EVLR_HEADER, length)?;
+                at += EVLR_HEADER + length;
+            }
+            evlrs = count;
+        }
+    }
+
+    if compressed && let Some((vlr_at, vlr_len)) = laszip {
+        check_laz(&b, vlr_at, vlr_len, point_data, record_length, points)?;
+    }
+    Ok(Layout {
+        record_length,
+        points,
+        compressed,
+        vlrs: vlr_count,
+        evlrs,
+    })
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn forged_laz_chunk_count_is_refused() {
-        let mut b = vec![0u8; 400];
-        b[104] = 0x80; // compressed point format 0
-        b[96..100].copy_from_slice(&200u32.to_le_bytes()); // point data at 200
-        b[200..208].copy_from_slice(&300i64.to_le_bytes()); // chunk table at 300
-        b[304..308].copy_from_slice(&1000u32.to_le_bytes());
-        assert!(
-            check_laz_chunk_table(&b)
-                .unwrap_err()
-                .contains("1000 chunks")
-        );
-        b[304..308].copy_from_slice(&3u32.to_le_bytes());
-        assert!(check_laz_chunk_table(&b).is_ok());
-        b[104] = 0; // uncompressed: not looked at
-        b[304..308].copy_from_slice(&1000u32.to_le_bytes());
-        assert!(check_laz_chunk_table(&b).is_ok());
+/// LAZ item types whose size is fixed, with that size; `Byte`/`Byte14` (0, 14)
+/// take the size the file gives.
+fn fixed_item_size(item_type: u16) -> Option<u16> {
+    match item_type {
+        6 => Some(20),      // Point10
+        7 => Some(8),       // GpsTime
+        8 | 11 => Some(6),  // RGB12, RGB14
+        9 | 13 => Some(29), // WavePacket13, WavePacket14
+        10 => Some(30),     // Point14
+        12 => Some(8),      // RGBNIR14
+        _ => None,
     }
+}
+
+/// Layers of a LAS 1.4 (layered) LAZ item: Point14 has nine, RGB14 one, RGBNIR14
+/// two, WavePacket14 one, Byte14 one per byte.
+fn layers_of(item_type: u16, size: u16) -> Option<u64> {
+    match item_type {
+        10 => Some(9),
+        11 | 13 => Some(1),
+        12 => Some(2),
+        14 => Some(u64::from(size)),
+        _ => None,
+    }
+}
+
+/// The laszip VLR's items against the record length, the chunk table's count
+/// against the file, and each layered chunk's layer sizes against the file.
+fn check_laz(
+    b: &Bytes<'_>,
+    vlr_at: u64,
+    vlr_len: u64,
+    point_data: u64,
+    record_length: u64,
+    points: u64,
+) -> Result<(), String> {
+    let size = b.len();
+    // compressor u16, coder u16, version 4, options u32, chunk size u32,
+    // special EVLR count i64 and offset i64, item count u16, items of 6 bytes.
+    if vlr_len < 34 {
+        return Err(format!(
+            "laszip VLR of {vlr_len} bytes is shorter than its 34-byte header"
+        ));
+    }
+    let compressor = b.u16(vlr_at, "laszip VLR")?;
+    let items = u64::from(b.u16(vlr_at + 32, "laszip VLR")?);
+    if 34 + 6 * items > vlr_len {
+        return Err(format!(
+            "laszip VLR item count of {items} exceeds its record ({vlr_len} bytes)"
+        ));
+    }
+    let mut total = 0u64;
+    let mut layers = Some(0u64);
+    for k in 0..items {
+        let at = vlr_at + 34 + 6 * k;
+        let (item_type, item_size) = (b.u16(at, "laszip VLR")?, b.u16(at + 2, "laszip VLR")?);
+        match fixed_item_size(item_type) {
+            Some(want) if want != item_size => {
+                return Err(format!(
+                    "laszip VLR item {k} (type {item_type}) has size {item_size}, expected {want}"
+                ));
+            }
+            None if item_size == 0 => {
+                return Err(format!("laszip VLR item {k} (type {item_type}) has size 0"));
+            }
+            _ => {}
+        }
+        total += u64::from(item_size);
+        layers = layers
+            .zip(layers_of(item_type, item_size))
+            .map(|(a, l)| a + l);
+    }
+    if total == 0 || total != record_length {
+        return Err(format!(
+            "LAZ items of {total} bytes per point do not match the point record length of {record_length}"
+        ));
+    }
+    if compressor != 2 && compressor != 3 {
+        return Ok(()); // no chunk table; the laz crate refuses unknown compressors
+    }
+    // The point data starts with the offset of the chunk table (-1: none).
+    let table = b.u64(point_data, "LAZ chunk table offset")? as i64;
+    let table = u64::try_from(table).ok().filter(|&t| t > point_data);
+    if let Some(t) = table {
+        if t.checked_add(8).is_none_or(|end| end > size) {
+            // a chunk table past the end: laz reads none, or fails
+        } else {
+            let chunks = b.u32(t + 4, "LAZ chunk table")?;
+            // each chunk takes at least one byte of the file
+            if u64::from(chunks) > size {
+                return Err(b.exceeds("LAZ chunk table count", chunks));
+            }
+        }
+    }
+    // Layered chunks (LAS 1.4 point formats): the first point raw, the chunk's
+    // point count, then the size of each layer, then the layers. The laz crate
+    // allocates each layer's size before reading it.
+    if let (3, Some(layers)) = (compressor, layers) {
+        let end = table.filter(|&t| t <= size).unwrap_or(size);
+        let mut at = point_data + 8;
+        let mut seen = 0u64;
+        let mut chunk = 0u64;
+        while seen < points && at < end {
+            let sizes_at = at + total + 4;
+            let header = total + 4 + 4 * layers;
+            if at.checked_add(header).is_none_or(|e| e > size) {
+                break; // truncated: the laz crate reports it
+            }
+            let count = u64::from(b.u32(at + total, "LAZ chunk")?);
+            let mut sum = 0u64;
+            for l in 0..layers {
+                sum += u64::from(b.u32(sizes_at + 4 * l, "LAZ chunk")?);
+            }
+            b.fits(&format!("LAZ chunk {chunk} layer sizes"), at + header, sum)?;
+            at += header + sum;
+            seen += count.max(1);
+            chunk += 1;
+        }
+    }
+    Ok(())
 }

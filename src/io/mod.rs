@@ -27,6 +27,9 @@ pub mod depth;
 mod exr;
 pub mod intrinsics;
 mod las;
+pub use las::{
+    Layout as LasLayout, batch_points as las_batch_points, check_layout as check_las_layout,
+};
 pub mod npy;
 pub mod pgm;
 mod ply;

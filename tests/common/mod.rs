@@ -15,6 +15,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
+pub mod lasfile;
+
 /// The `lacuna` binary built for these tests, with standard input closed (a test
 /// never waits on a terminal).
 pub fn lacuna() -> Command {
@@ -138,4 +140,24 @@ pub fn files_in(dir: &Path) -> Vec<String> {
 /// A path as `&str` (the tests' paths are UTF-8).
 pub fn s(p: &Path) -> &str {
     p.to_str().expect("a UTF-8 path")
+}
+
+/// An ascii PLY of a flat `n x n` grid of points 1 cm apart at z = 2 with a
+/// round gap of radius `gap` (metres) in the middle: one hole.
+pub fn plane_ply(n: usize, gap: f64) -> String {
+    let mut pts = Vec::new();
+    for v in 0..n {
+        for u in 0..n {
+            let (x, y) = (u as f64 * 0.01, v as f64 * 0.01);
+            let c = n as f64 * 0.005;
+            if (x - c).hypot(y - c) >= gap {
+                pts.push(format!("{x} {y} 2"));
+            }
+        }
+    }
+    format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nend_header\n{}\n",
+        pts.len(),
+        pts.join("\n")
+    )
 }
