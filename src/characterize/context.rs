@@ -45,18 +45,9 @@ pub struct Pca {
     pub curvature: f64,
 }
 
-/// PCA of `points` with covariance normalized by `n - 1` (eq. 1); the normal is
-/// oriented so that it points from the centroid toward `viewpoint`. `None` for an
-/// empty set.
-///
-/// ```
-/// use lacuna::characterize::context::pca;
-/// let pts = [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 1.0]];
-/// let p = pca(&pts, [0.0, 0.0, 0.0]).unwrap();
-/// assert!(p.curvature.abs() < 1e-12);
-/// assert!((p.normal[2] + 1.0).abs() < 1e-12); // toward the viewpoint at the origin
-/// ```
-pub fn pca(points: &[P3], viewpoint: P3) -> Option<Pca> {
+/// Centroid (eq. 2) and covariance normalized by `n - 1` (eq. 1) of `points`;
+/// `None` for an empty set. The one formula of [`pca`] and [`curvature`].
+fn covariance(points: &[P3]) -> Option<(P3, Matrix3<f64>)> {
     if points.is_empty() {
         return None;
     }
@@ -79,10 +70,61 @@ pub fn pca(points: &[P3], viewpoint: P3) -> Option<Pca> {
     if points.len() > 1 {
         cov /= n - 1.0;
     }
+    Some((c, cov))
+}
+
+/// Eigenvalues ascending, clamped at 0, in the order [`pca`] reports them.
+fn ascending(values: [f64; 3]) -> [f64; 3] {
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    order.map(|i| values[i].max(0.0))
+}
+
+/// `c = l0 / (l0 + l1 + l2)` (0 when the sum is 0 or not finite).
+fn variation(ev: [f64; 3]) -> f64 {
+    let sum = ev[0] + ev[1] + ev[2];
+    let curvature = if sum > 0.0 { ev[0] / sum } else { 0.0 };
+    if curvature.is_finite() {
+        curvature
+    } else {
+        0.0
+    }
+}
+
+/// The surface variation `c` of [`pca`] alone, bit for bit the same, without
+/// the eigenvectors (nalgebra's eigenvalue-only decomposition runs the same
+/// iteration on the same tridiagonal matrix); 0 for an empty set.
+///
+/// ```
+/// use lacuna::characterize::context::{curvature, pca};
+/// let pts = [[0.0, 0.0, 1.0], [1.0, 0.2, 1.1], [0.0, 1.0, 0.9], [1.0, 1.0, 1.3], [0.5, 0.4, 1.0]];
+/// assert_eq!(curvature(&pts), pca(&pts, [0.0; 3]).unwrap().curvature);
+/// ```
+pub fn curvature(points: &[P3]) -> f64 {
+    let Some((_, cov)) = covariance(points) else {
+        return 0.0;
+    };
+    let e = cov.symmetric_eigenvalues();
+    variation(ascending([e[0], e[1], e[2]]))
+}
+
+/// PCA of `points` with covariance normalized by `n - 1` (eq. 1); the normal is
+/// oriented so that it points from the centroid toward `viewpoint`. `None` for an
+/// empty set.
+///
+/// ```
+/// use lacuna::characterize::context::pca;
+/// let pts = [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 1.0]];
+/// let p = pca(&pts, [0.0, 0.0, 0.0]).unwrap();
+/// assert!(p.curvature.abs() < 1e-12);
+/// assert!((p.normal[2] + 1.0).abs() < 1e-12); // toward the viewpoint at the origin
+/// ```
+pub fn pca(points: &[P3], viewpoint: P3) -> Option<Pca> {
+    let (c, cov) = covariance(points)?;
     let eig = SymmetricEigen::new(cov);
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-    let ev = order.map(|i| eig.eigenvalues[i].max(0.0));
+    let ev = ascending([eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]]);
     let v = eig.eigenvectors.column(order[0]);
     let mut normal = [v[0], v[1], v[2]];
     let to_view = [
@@ -93,19 +135,13 @@ pub fn pca(points: &[P3], viewpoint: P3) -> Option<Pca> {
     if dot(normal, to_view) < 0.0 {
         normal = [-normal[0], -normal[1], -normal[2]];
     }
-    let sum = ev[0] + ev[1] + ev[2];
-    let curvature = if sum > 0.0 { ev[0] / sum } else { 0.0 };
     let ok = normal.iter().chain(ev.iter()).all(|x| x.is_finite()) && norm(normal) > 0.5;
     let normal = if ok { normal } else { [0.0, 0.0, 1.0] };
     Some(Pca {
         centroid: c,
         eigenvalues: ev,
         normal,
-        curvature: if curvature.is_finite() {
-            curvature
-        } else {
-            0.0
-        },
+        curvature: variation(ev),
     })
 }
 
@@ -180,6 +216,55 @@ fn median(v: &mut [f64]) -> f64 {
 /// Contour points per radius query in [`context_points`].
 const CONTEXT_STRIDE: usize = 4;
 
+/// A set of surface indices as a bit set, with the rank (position among the
+/// members, ascending) of each member in constant time.
+struct Members {
+    bits: Vec<u64>,
+    /// Members before each word.
+    before: Vec<u32>,
+}
+
+impl Members {
+    fn new(len: usize) -> Members {
+        Members {
+            bits: vec![0; len.div_ceil(64)],
+            before: Vec::new(),
+        }
+    }
+
+    fn contains(&self, i: usize) -> bool {
+        self.bits[i / 64] >> (i % 64) & 1 == 1
+    }
+
+    fn insert(&mut self, i: usize) {
+        self.bits[i / 64] |= 1 << (i % 64);
+    }
+
+    /// The members, ascending; prepares [`Members::rank`].
+    fn finish(&mut self) -> Vec<usize> {
+        let mut out = Vec::new();
+        self.before = Vec::with_capacity(self.bits.len());
+        for (w, &word) in self.bits.iter().enumerate() {
+            self.before.push(out.len() as u32);
+            let mut rest = word;
+            while rest != 0 {
+                out.push(w * 64 + rest.trailing_zeros() as usize);
+                rest &= rest - 1;
+            }
+        }
+        out
+    }
+
+    /// Position of member `i` in [`Members::finish`]'s list, `None` for a
+    /// non-member.
+    fn rank(&self, i: usize) -> Option<usize> {
+        let (w, b) = (i / 64, i % 64);
+        let word = *self.bits.get(w)?;
+        (word >> b & 1 == 1)
+            .then(|| self.before[w] as usize + (word & ((1u64 << b) - 1)).count_ones() as usize)
+    }
+}
+
 /// Surface indices within `radius` of any contour point, ascending, no repeats.
 ///
 /// Exact, with a quarter of the queries: the contour is cut into windows of
@@ -188,7 +273,13 @@ const CONTEXT_STRIDE: usize = 4;
 /// `radius` of some point of the window. Every point within `radius` of a window
 /// point is within the enlarged radius of its first point, so nothing is missed.
 pub fn context_points(contour: &[P3], surface: &Surface, radius: f64) -> Vec<usize> {
-    let mut out = Vec::new();
+    context_members(contour, surface, radius).finish()
+}
+
+/// [`context_points`] as a set (successive windows overlap: a point already in
+/// is not tested again).
+fn context_members(contour: &[P3], surface: &Surface, radius: f64) -> Members {
+    let mut members = Members::new(surface.len());
     let radius_sq = radius * radius;
     for window in contour.chunks(CONTEXT_STRIDE) {
         let first = window[0];
@@ -197,20 +288,17 @@ pub fn context_points(contour: &[P3], surface: &Surface, radius: f64) -> Vec<usi
             .map(|&p| dist_sq(p, first))
             .fold(0.0, f64::max)
             .sqrt();
-        out.extend(
-            surface
-                .within(first, radius + extent)
-                .into_iter()
-                .filter(|&i| {
-                    window
-                        .iter()
-                        .any(|&p| dist_sq(surface.points[i], p) <= radius_sq)
-                }),
-        );
+        surface.for_each_within(first, radius + extent, |i| {
+            if !members.contains(i)
+                && window
+                    .iter()
+                    .any(|&p| dist_sq(surface.points[i], p) <= radius_sq)
+            {
+                members.insert(i);
+            }
+        });
     }
-    out.sort_unstable();
-    out.dedup();
-    out
+    members
 }
 
 /// Running mean and variance (Welford), population variance.
@@ -362,7 +450,8 @@ pub fn analyze_context(
 ) -> ContextAnalysis {
     let spacing = median_spacing(contour);
     let radius = params.context_radius_factor * spacing;
-    let points = context_points(contour, surface, radius);
+    let mut members = context_members(contour, surface, radius);
+    let points = members.finish();
     if points.is_empty() {
         return ContextAnalysis {
             radius,
@@ -372,20 +461,25 @@ pub fn analyze_context(
     let k = params.pca_neighbours.max(1);
     let mut nn_dist = Vec::with_capacity(points.len());
     let mut nbr_pts = Vec::with_capacity(k);
-    let mut knn = Vec::with_capacity(points.len());
+    let mut nbrs = Vec::with_capacity(k);
+    // The k nearest of every context point, flat: those of point j are
+    // `knn[start[j]..start[j + 1]]`.
+    let mut knn = Vec::with_capacity(points.len() * k);
+    let mut start = Vec::with_capacity(points.len() + 1);
+    start.push(0);
     let curvature: Vec<f64> = points
         .iter()
         .map(|&i| {
             let p = surface.points[i];
-            let nbrs = surface.nearest(p, k);
+            surface.nearest_into(p, k, &mut nbrs);
             if let Some(second) = nbrs.get(1) {
                 nn_dist.push(second.distance_sq.sqrt());
             }
             nbr_pts.clear();
             nbr_pts.extend(nbrs.iter().map(|n| surface.points[n.index]));
-            let c = pca(&nbr_pts, viewpoint).map_or(0.0, |p| p.curvature);
-            knn.push(nbrs);
-            c
+            knn.extend_from_slice(&nbrs);
+            start.push(knn.len());
+            curvature(&nbr_pts)
         })
         .collect();
     let surface_spacing = median(&mut nn_dist);
@@ -398,13 +492,13 @@ pub fn analyze_context(
     let growth_radius_sq = growth_radius * growth_radius;
     // Growth neighbourhoods: PCA neighbours within the growth radius that are
     // context points, as positions into `points` (ascending surface index).
-    let neighbours: Vec<Vec<u32>> = knn
-        .iter()
-        .map(|nbrs| {
-            let mut v: Vec<u32> = nbrs
+    let neighbours: Vec<Vec<u32>> = start
+        .windows(2)
+        .map(|r| {
+            let mut v: Vec<u32> = knn[r[0]..r[1]]
                 .iter()
                 .filter(|n| n.distance_sq <= growth_radius_sq)
-                .filter_map(|n| points.binary_search(&n.index).ok().map(|j| j as u32))
+                .filter_map(|n| members.rank(n.index).map(|j| j as u32))
                 .collect();
             v.sort_unstable();
             v
@@ -412,7 +506,7 @@ pub fn analyze_context(
         .collect();
     drop(knn);
     let groups = grow_regions(&points, &neighbours, &curvature, params.beta);
-    let curvature_of = |i: usize| points.binary_search(&i).map_or(0.0, |j| curvature[j]);
+    let curvature_of = |i: usize| members.rank(i).map_or(0.0, |j| curvature[j]);
     let clusters: Vec<Cluster> = groups
         .into_iter()
         .filter(|g| g.len() >= params.min_cluster_size.max(1))

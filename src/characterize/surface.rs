@@ -462,18 +462,28 @@ impl Surface {
 
     /// Indices of the points within `radius` of `p` (inclusive), unordered.
     pub fn within(&self, p: P3, radius: f64) -> Vec<usize> {
+        let mut out = Vec::new();
+        self.for_each_within(p, radius, |i| out.push(i));
+        out
+    }
+
+    /// Calls `f` with the index of every point within `radius` of `p`
+    /// (inclusive), in no particular order: [`Surface::within`] without the
+    /// list.
+    pub fn for_each_within(&self, p: P3, radius: f64, mut f: impl FnMut(usize)) {
         let valid = radius >= 0.0 && radius.is_finite() && p.iter().all(|v| v.is_finite());
         if !valid {
-            return Vec::new();
+            return;
         }
         let radius_sq = radius * radius;
-        let keep = |i: &usize| dist_sq(&self.points[*i], &p) <= radius_sq;
-        let from_tree = |tree: &Tree<3>, map: Option<&[u32]>| -> Vec<usize> {
-            tree.within(&p, radius)
-                .into_iter()
-                .map(|i| map.map_or(i as usize, |m| m[i as usize] as usize))
-                .filter(keep)
-                .collect()
+        let keep = |i: usize| dist_sq(&self.points[i], &p) <= radius_sq;
+        let mut from_tree = |tree: &Tree<3>, map: Option<&[u32]>| {
+            for i in tree.within(&p, radius) {
+                let i = map.map_or(i as usize, |m| m[i as usize] as usize);
+                if keep(i) {
+                    f(i);
+                }
+            }
         };
         match &self.index {
             Index::Tree(tree) => from_tree(tree, None),
@@ -490,13 +500,11 @@ impl Surface {
                     return from_tree(self.full(full), None);
                 };
                 let (cu, cv) = (pu.round() as i64, pv.round() as i64);
-                let mut out = Vec::new();
                 map.each_in(cu - w, cu + w, cv - w, cv + w, |i| {
-                    if keep(&i) {
-                        out.push(i);
+                    if keep(i) {
+                        f(i);
                     }
                 });
-                out
             }
         }
     }
@@ -504,11 +512,20 @@ impl Surface {
     /// The `k` nearest points to `p`, nearest first; among points at the same
     /// distance, the lower index first.
     pub fn nearest(&self, p: P3, k: usize) -> Vec<Neighbour> {
+        let mut out = Vec::new();
+        self.nearest_into(p, k, &mut out);
+        out
+    }
+
+    /// [`Surface::nearest`] into `out` (cleared first), so that a caller making
+    /// many queries reuses one buffer.
+    pub fn nearest_into(&self, p: P3, k: usize, out: &mut Vec<Neighbour>) {
+        out.clear();
         if k == 0 || !p.iter().all(|v| v.is_finite()) {
-            return Vec::new();
+            return;
         }
         let all = |tree: &Tree<3>| tree.nearest(&self.points, &p, k, |i| i as usize);
-        match &self.index {
+        let found = match &self.index {
             Index::Tree(tree) => all(tree),
             Index::Near {
                 tree,
@@ -517,81 +534,100 @@ impl Surface {
                 full,
             } => {
                 let margin = boxes.margin(&p);
-                if margin >= 0.0 {
-                    let found = tree.nearest(&self.points, &p, k, |i| map[i as usize] as usize);
+                let near = (margin >= 0.0)
+                    .then(|| tree.nearest(&self.points, &p, k, |i| map[i as usize] as usize))
                     // Exact when the k-th lies within the margin: all left out are farther.
-                    if found.len() == k
-                        && found
-                            .last()
-                            .is_some_and(|f| f.distance_sq <= margin * margin)
-                    {
-                        return found;
-                    }
+                    .filter(|found| {
+                        found.len() == k
+                            && found
+                                .last()
+                                .is_some_and(|f| f.distance_sq <= margin * margin)
+                    });
+                near.unwrap_or_else(|| all(self.full(full)))
+            }
+            Index::Pixels { map, camera, full } => {
+                if self.window_nearest(map, camera, &p, k, out) {
+                    return;
                 }
                 all(self.full(full))
             }
-            Index::Pixels { map, camera, full } => self
-                .window_nearest(map, camera, &p, k)
-                .unwrap_or_else(|| all(self.full(full))),
-        }
+        };
+        *out = found;
     }
 
-    /// The k nearest from growing pixel windows; `None` when no window up to
-    /// [`MAX_HALF_WIDTH`] can prove its answer.
+    /// The k nearest from growing pixel windows, into `best` (sorted in
+    /// [`by_distance`] order); `false` when no window up to [`MAX_HALF_WIDTH`]
+    /// can prove its answer.
+    ///
+    /// `best` holds the k nearest candidates seen so far, sorted: a candidate
+    /// enters by insertion when it beats the k-th, so a window costs one
+    /// distance and one comparison per pixel beyond the first k.
     fn window_nearest(
         &self,
         map: &PixelMap,
         camera: &Pinhole,
         p: &P3,
         k: usize,
-    ) -> Option<Vec<Neighbour>> {
-        let [pu, pv] = camera.project(p)?;
+        best: &mut Vec<Neighbour>,
+    ) -> bool {
+        let Some([pu, pv]) = camera.project(p) else {
+            return false;
+        };
         if !(pu.abs() < 1e9 && pv.abs() < 1e9) {
-            return None;
+            return false;
         }
         let (cu, cv) = (pu.round() as i64, pv.round() as i64);
-        // Candidates as keys that order as (distance, index): squared distances
-        // are finite and non-negative, so their bits order as their values.
-        let mut found: Vec<u128> = Vec::with_capacity(128);
-        let offer = |found: &mut Vec<u128>, i: usize| {
-            let d = dist_sq(&self.points[i], p);
-            found.push(((d.to_bits() as u128) << 64) | i as u128)
+        best.clear();
+        best.reserve(k + 1);
+        // `by_distance(a, b).is_lt()` for the finite, non-negative distances of
+        // this module (no NaN, no -0), in two float comparisons.
+        let before = |a: &Neighbour, b: &Neighbour| {
+            a.distance_sq < b.distance_sq || (a.distance_sq == b.distance_sq && a.index < b.index)
         };
-        let distance_sq = |key: u128| f64::from_bits((key >> 64) as u64);
-        // Start with a window that holds k pixels on a full grid, then add rings
-        // until k of the points found are nearer than the bound of the window:
-        // the k nearest found are then the k nearest of all (every point outside
-        // is farther).
+        let offer = |best: &mut Vec<Neighbour>, i: usize| {
+            let n = Neighbour {
+                index: i,
+                distance_sq: dist_sq(&self.points[i], p),
+            };
+            let mut at = best.len();
+            if at == k {
+                if !before(&n, &best[k - 1]) {
+                    return;
+                }
+                at -= 1;
+            } else {
+                best.push(n);
+            }
+            while at > 0 && before(&n, &best[at - 1]) {
+                best[at] = best[at - 1];
+                at -= 1;
+            }
+            best[at] = n;
+        };
+        // Start with a window that holds k pixels on a full grid, visited ring by
+        // ring from the query's pixel out (near candidates first, so that most
+        // insertions are short and most far ones are refused at once), then add
+        // rings until the k-th nearest found is nearer than the bound of the
+        // window: the k nearest found are then the k nearest of all (every point
+        // outside is farther).
         let mut w = 1i64;
         while (2 * w + 1) * (2 * w + 1) < k as i64 + 1 {
             w += 1;
         }
-        map.each_in(cu - w, cu + w, cv - w, cv + w, |i| offer(&mut found, i));
+        for ring in 0..=w {
+            map.each_on_ring(cu, cv, ring, |i| offer(best, i));
+        }
         loop {
             let b = camera.bound(p, w);
-            // Keys below this are the points nearer than the bound.
-            let below = ((b * b).to_bits() as u128) << 64;
-            if found.len() >= k && found.iter().filter(|&&key| key < below).count() >= k {
-                found.select_nth_unstable(k - 1);
-                {
-                    found.truncate(k);
-                    found.sort_unstable();
-                    return Some(
-                        found
-                            .iter()
-                            .map(|&key| Neighbour {
-                                index: (key as u64) as usize,
-                                distance_sq: distance_sq(key),
-                            })
-                            .collect(),
-                    );
-                }
+            if best.len() == k && best[k - 1].distance_sq < b * b {
+                return true;
             }
             w += 1;
             if w > MAX_HALF_WIDTH {
-                return None;
+                best.clear();
+                return false;
             }
-            map.each_on_ring(cu, cv, w, |i| offer(&mut found, i));
+            map.each_on_ring(cu, cv, w, |i| offer(best, i));
         }
     }
 }
