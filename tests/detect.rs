@@ -247,7 +247,7 @@ fn min_contour_turns_tiny_regions_into_counted_noise() {
     };
     let found = run(&plane_grid(&grid), &Params::default());
     assert_eq!(found.detection.holes.len(), 1);
-    assert_eq!(found.detection.small_regions, 1);
+    assert_eq!(found.detection.small_regions.len(), 1);
     let mut p = Params::default();
     p.holes.min_contour = 3;
     assert_eq!(run(&plane_grid(&grid), &p).detection.holes.len(), 2);

@@ -7,7 +7,7 @@ use std::path::Path;
 use lacuna::classify::Class;
 use lacuna::config::Config;
 use lacuna::render::overlay::{Frame, Params, render};
-use lacuna::render::plot::{PlotPoint, irregularity_svg};
+use lacuna::render::plot::{PlotPoint, Score, irregularity_svg};
 use lacuna::render::{BLACK, class_colour};
 use lacuna::stages::process_view;
 use lacuna::synth::fixtures::{Gap, PlaneGrid, plane_grid};
@@ -141,6 +141,26 @@ fn three_classes() -> lacuna::outcome::ViewOutcome {
     out
 }
 
+/// The image positions of the loop `lp`.
+fn image_points(frame: &Frame, lp: &[u32]) -> Vec<[f64; 2]> {
+    lp.iter().map(|&i| frame.point(i).unwrap()).collect()
+}
+
+/// How many points of the loop `lp` are drawn in `colour`.
+fn drawn_in(
+    canvas: &lacuna::render::canvas::Canvas,
+    frame: &Frame,
+    lp: &[u32],
+    colour: [u8; 3],
+) -> usize {
+    lp.iter()
+        .filter(|&&i| {
+            let [x, y] = frame.point(i).unwrap();
+            canvas.pixel(x as i64, y as i64) == Some(colour)
+        })
+        .count()
+}
+
 #[test]
 fn contours_carry_their_class_colour() {
     let out = three_classes();
@@ -153,15 +173,7 @@ fn contours_carry_their_class_colour() {
     assert!(canvas.height > 360);
     for h in &out.holes {
         let colour = class_colour(h.classification.class);
-        let on: usize = h
-            .hole
-            .contour
-            .iter()
-            .filter(|&&i| {
-                let [x, y] = frame.point(i).unwrap();
-                canvas.pixel(x as i64, y as i64) == Some(colour)
-            })
-            .count();
+        let on = drawn_in(&canvas, &frame, &h.hole.contour, colour);
         let n = h.hole.contour.len();
         // Labels may cover a few contour points, nothing else may.
         assert!(on * 10 >= n * 9, "hole {}: {on} of {n}", h.hole.id);
@@ -186,13 +198,7 @@ fn contours_carry_their_class_colour() {
         .expect("the ring has an island");
     assert_eq!(ring.hole.islands.len(), 1);
     let island_colour = class_colour(ring.classification.class);
-    let marked = ring.hole.islands[0]
-        .iter()
-        .filter(|&&i| {
-            let [x, y] = frame.point(i).unwrap();
-            canvas.pixel(x as i64, y as i64) == Some(island_colour)
-        })
-        .count();
+    let marked = drawn_in(&canvas, &frame, &ring.hole.islands[0], island_colour);
     assert!(marked > 0 && marked < ring.hole.islands[0].len(), "dashed");
     // Halo: a class colour never touches the grey surface directly along a
     // horizontal scan through the first hole.
@@ -268,7 +274,7 @@ fn plot_is_xml_with_one_mark_per_hole() {
             label: Some(format!("a & b <{i}>")),
         })
         .collect();
-    let svg = irregularity_svg(&pts, 3.1, "holes & \"scores\"");
+    let svg = irregularity_svg(&pts, 3.1, Score::Irregularity, "holes & \"scores\"");
     assert_eq!(mark_count(&svg), 7);
     assert!(svg.contains("class=\"threshold\""));
 }
@@ -309,6 +315,14 @@ fn calibrate_writes_the_plot() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(&plot).unwrap();
     assert_eq!(mark_count(&svg), holes);
+    // The shipped profile is the model's: the title and axis say so.
+    assert!(
+        svg.contains(&format!(
+            "Model artifact probability of {holes} labelled holes"
+        )),
+        "{svg}"
+    );
+    assert!(svg.contains(">artifact probability (model)</text>"));
 }
 
 #[test]
@@ -328,4 +342,116 @@ fn stanford_range_grids_are_drawn_upright() {
     let bottom = px.iter().position(|p| p[1] == 0).unwrap() as u32;
     let top = px.iter().position(|p| p[1] == 29).unwrap() as u32;
     assert!(frame.point(bottom).unwrap()[1] > frame.point(top).unwrap()[1]);
+}
+
+/// A 400 x 300 organized plane (drawn one image pixel per grid pixel, one unit
+/// = 1 pixel) with two round gaps: radius `small` at grid pixel (100, 100) and
+/// radius `big` at (280, 150); 0.01 per pixel.
+fn plane_400(small: f64, big: f64, config: &Config) -> lacuna::outcome::ViewOutcome {
+    let disk = |x: f64, y: f64, radius: f64| Gap::Disk {
+        center: [x, y],
+        radius,
+    };
+    let grid = PlaneGrid {
+        width: 400,
+        height: 300,
+        organized: true,
+        gaps: vec![disk(1.0, 1.0, small), disk(2.8, 1.5, big)],
+        ..PlaneGrid::default()
+    };
+    process_view(plane_grid(&grid), config).unwrap()
+}
+
+#[test]
+fn holes_of_a_few_pixels_are_ringed() {
+    use lacuna::render::overlay::MARK_SIDE;
+    // A hole 5 pixels across (0.01 per pixel; its contour is short, so
+    // min_contour is lowered) and one 60 pixels across.
+    let mut config = Config::default();
+    config.detect.holes.min_contour = 4;
+    let out = plane_400(0.025, 0.3, &config);
+    assert_eq!(
+        out.holes.len(),
+        2,
+        "small regions: {:?}",
+        out.detection.small_regions
+    );
+    let params = Params::default();
+    let frame = Frame::of(&out, &params);
+    assert_eq!(frame.unit, 1.0);
+    let canvas = render(&out, &params);
+    let sides: Vec<f64> = out
+        .holes
+        .iter()
+        .map(|h| {
+            let pts = image_points(&frame, &h.hole.contour);
+            let (xs, ys) = (pts.iter().map(|p| p[0]), pts.iter().map(|p| p[1]));
+            let span = |v: Vec<f64>| {
+                v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                    - v.iter().cloned().fold(f64::INFINITY, f64::min)
+            };
+            span(xs.collect()).max(span(ys.collect()))
+        })
+        .collect();
+    assert!(sides[0] < MARK_SIDE && sides[1] > MARK_SIDE, "{sides:?}");
+    // Around the small hole, clear of its own contour (and short of its id
+    // label), pixels of its class colour in every octant: the ring.
+    let h = &out.holes[0];
+    let pts = image_points(&frame, &h.hole.contour);
+    let c = pts.iter().fold([0.0, 0.0], |a, p| {
+        [
+            a[0] + p[0] / pts.len() as f64,
+            a[1] + p[1] / pts.len() as f64,
+        ]
+    });
+    let reach = pts
+        .iter()
+        .map(|p| (p[0] - c[0]).hypot(p[1] - c[1]))
+        .fold(0.0, f64::max);
+    let colour = class_colour(h.classification.class);
+    let mut octants = [0usize; 8];
+    for y in (c[1] - 12.0) as i64..(c[1] + 12.0) as i64 {
+        for x in (c[0] - 12.0) as i64..(c[0] + 12.0) as i64 {
+            let (dx, dy) = (x as f64 + 0.5 - c[0], y as f64 + 0.5 - c[1]);
+            let d = dx.hypot(dy);
+            if d > reach + 1.6 && d < 10.0 && canvas.pixel(x, y) == Some(colour) {
+                let a = dy.atan2(dx).rem_euclid(std::f64::consts::TAU);
+                octants[((a / std::f64::consts::FRAC_PI_4) as usize).min(7)] += 1;
+            }
+        }
+    }
+    assert!(octants.iter().all(|&n| n >= 2), "{octants:?}");
+}
+
+#[test]
+fn small_regions_are_drawn_faintly() {
+    use lacuna::render::{SMALL, SMALL_FILL};
+    // A 3 x 3 block of missing pixels: the long-edge rule removes the
+    // triangles across its middle only, a region whose contour (4 points) is
+    // under min_contour, so it is not a hole; a 40-pixel gap is.
+    let out = plane_400(0.015, 0.2, &Config::default());
+    assert_eq!(out.holes.len(), 1);
+    assert_eq!(out.detection.small_regions.len(), 1);
+    let n_small = out.detection.small_regions[0].len();
+    assert!((3..12).contains(&n_small), "{n_small}");
+    let params = Params::default();
+    let frame = Frame::of(&out, &params);
+    let canvas = render(&out, &params);
+    // The missing pixel (grid 100, 100; rows are drawn bottom up) is pale, its
+    // rim thin purple; the hole's inside stays white.
+    let row = frame.height as i64 - 1 - 100;
+    assert_eq!(canvas.pixel(100, row), Some(SMALL_FILL));
+    let rim = drawn_in(&canvas, &frame, &out.detection.small_regions[0], SMALL);
+    assert!(rim + 1 >= n_small, "{rim} of {n_small}");
+    let c = out.holes[0]
+        .hole
+        .contour
+        .iter()
+        .map(|&i| frame.point(i).unwrap())
+        .fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
+    let n = out.holes[0].hole.contour.len() as f64;
+    assert_eq!(
+        canvas.pixel((c[0] / n) as i64, (c[1] / n) as i64),
+        Some([255, 255, 255])
+    );
 }

@@ -268,7 +268,7 @@ impl Members {
 /// Surface indices within `radius` of any contour point, ascending, no repeats.
 ///
 /// Exact, with a quarter of the queries: the contour is cut into windows of
-/// [`CONTEXT_STRIDE`] points; each window's first point is queried with `radius`
+/// `CONTEXT_STRIDE` points; each window's first point is queried with `radius`
 /// plus the window's extent from it, and a candidate is kept when it lies within
 /// `radius` of some point of the window. Every point within `radius` of a window
 /// point is within the enlarged radius of its first point, so nothing is missed.

@@ -11,7 +11,7 @@
 //!   point's own pixel and grows the window until it can prove that no point
 //!   outside is nearer. In 3D the proof is geometric: a depth-map point lies on
 //!   its pixel's ray, and every ray outside the window passes farther from the
-//!   query point than a bound that grows with the window (see [`Pinhole`]). In
+//!   query point than a bound that grows with the window (see `Pinhole`). In
 //!   the pixel domain positions are the pixels themselves.
 //!
 //! Both order neighbours by (squared distance, index), computed here with one

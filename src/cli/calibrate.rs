@@ -110,10 +110,11 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
         eprintln!("wrote {}", out.display());
     }
     if let Some(out) = &a.plot {
-        use lacuna::render::plot::{irregularity_svg, labelled_points};
+        use lacuna::render::plot::{Score, irregularity_svg, labelled_points};
         let points = labelled_points(&joined.samples);
-        let title = format!("Irregularity of {} labelled holes", points.len());
-        let svg = irregularity_svg(&points, cal.threshold, &title);
+        let score = Score::of_reports(&reports);
+        let title = format!("{} of {} labelled holes", score.name(), points.len());
+        let svg = irregularity_svg(&points, cal.threshold, score, &title);
         write_atomic(&Target::Path(out.clone()), svg.as_bytes())?;
         eprintln!("wrote {}", out.display());
     }

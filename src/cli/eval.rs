@@ -53,12 +53,15 @@ pub fn eval(a: &EvalArgs) -> Result<ExitCode> {
         write_atomic(&Target::Path(p.clone()), tsv.as_bytes())?;
     }
     if let Some(p) = &a.plot {
+        use lacuna::render::plot::{Score, irregularity_svg};
         let (points, threshold) = lacuna::eval::plot_points(&result);
-        let svg = lacuna::render::plot::irregularity_svg(
-            &points,
-            threshold,
-            "lacuna eval: score by true class",
+        let score = Score::of_reports(&lacuna::eval::load_reports(&a.reports)?);
+        let title = format!(
+            "{} of {} labelled holes by true class (lacuna eval)",
+            score.name(),
+            points.len()
         );
+        let svg = irregularity_svg(&points, threshold, score, &title);
         write_atomic(&Target::Path(p.clone()), svg.as_bytes())?;
     }
     Ok(ExitCode::SUCCESS)

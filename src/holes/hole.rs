@@ -46,8 +46,10 @@ pub struct Detection {
     pub holes: Vec<Hole>,
     /// The border loops.
     pub borders: Vec<Border>,
-    /// Regions whose contour had fewer than `min_contour` points.
-    pub small_regions: usize,
+    /// The contours (point indices, cyclic) of the regions left out because
+    /// their contour had fewer than `min_contour` points: noise, not holes. The
+    /// report counts them; the overlay draws them faintly.
+    pub small_regions: Vec<Vec<u32>>,
     /// Triangles removed by the long-edge rule.
     pub removed_triangles: usize,
 }

@@ -91,7 +91,7 @@ fn detect_delaunay(
     let regions = regions::find_regions(mesh, removed);
     let mut visited = vec![false; 3 * mesh.triangles.len()];
     let mut holes = Vec::new();
-    let mut small_regions = 0;
+    let mut small_regions = Vec::new();
     for (r, members) in regions.triangles.iter().enumerate() {
         if regions.touches_hull[r] {
             continue;
@@ -123,7 +123,7 @@ fn detect_delaunay(
             .unwrap_or(0);
         let contour = loops.swap_remove(outer);
         if contour.len() < params.min_contour {
-            small_regions += 1;
+            small_regions.push(contour);
             continue;
         }
         holes.push(make_hole(view, mesh, contour, loops, members.len()));
@@ -187,7 +187,7 @@ fn detect_mesh(view: &RangeView, mesh: &TriMesh, params: &Params) -> Detection {
     }
     let mut holes = Vec::new();
     let mut borders = Vec::new();
-    let mut small_regions = 0;
+    let mut small_regions = Vec::new();
     for (i, (c, l)) in loops.into_iter().enumerate() {
         if border_of.get(&c) == Some(&i) {
             borders.push(Border {
@@ -196,7 +196,7 @@ fn detect_mesh(view: &RangeView, mesh: &TriMesh, params: &Params) -> Detection {
                 vertices: l,
             });
         } else if l.len() < params.min_contour {
-            small_regions += 1;
+            small_regions.push(l);
         } else {
             holes.push(make_hole(view, mesh, l, Vec::new(), 0));
         }
@@ -210,7 +210,7 @@ fn finish(
     removed: &[bool],
     mut holes: Vec<Hole>,
     borders: Vec<Border>,
-    small_regions: usize,
+    small_regions: Vec<Vec<u32>>,
 ) -> Detection {
     for (i, h) in holes.iter_mut().enumerate() {
         h.id = i as u32;

@@ -7,7 +7,7 @@
 //! * Samples are read as stored (big-endian per the PNG spec) into a
 //!   [`DepthImage`] of `u16`, then converted to metres by [`depth::to_view`].
 //! * Hostile headers: `width x height x 2` must fit within what deflate can
-//!   expand the file to ([`depth::deflate_limit`]: 1032 x file size + 1 MiB)
+//!   expand the file to (`depth::deflate_limit`: 1032 x file size + 1 MiB)
 //!   before anything is allocated; the decoder's own buffers are held to the
 //!   same limit.
 

@@ -200,7 +200,7 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
             invalid: d.decoding.invalid.clone(),
         }),
         timings: timings.then_some(o.timings),
-        small_regions: o.detection.small_regions,
+        small_regions: o.detection.small_regions.len(),
         borders: BordersReport {
             count: o.detection.borders.len(),
             lengths: o.detection.borders.iter().map(|b| b.length).collect(),

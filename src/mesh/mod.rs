@@ -1,7 +1,7 @@
 //! From a range view to a triangle mesh in the view's 2D domain.
 //!
 //! * [`projection`]: the SPEC's projections (pixel, perspective, spherical, xy);
-//! * [`triangulate`]: spade Delaunay `bulk_load` of the projected points, or the
+//! * [`triangulate()`]: spade Delaunay `bulk_load` of the projected points, or the
 //!   faces of a range mesh, converted into one plain [`TriMesh`];
 //! * [`grid`]: the exact fast path for pixel grids (full cells split directly,
 //!   spade only around missing pixels);

@@ -1,5 +1,5 @@
 //! An RGB raster with the few drawing operations the overlay needs (filled
-//! rectangles, thick and dashed lines, triangles with a depth buffer), and its PNG
+//! rectangles and polygons, thick and dashed lines, triangles with a depth buffer), and its PNG
 //! encoding through the `png` crate.
 
 use thiserror::Error;
@@ -169,6 +169,40 @@ impl Canvas {
         }
     }
 
+    /// Paints the pixels whose centres lie inside the closed polygon `p` (even-odd
+    /// rule): each becomes `paint(x, y, its colour)`. Non-finite vertices leave
+    /// the polygon undrawn.
+    pub fn fill_polygon(&mut self, p: &[[f64; 2]], mut paint: impl FnMut(i64, i64, Rgb) -> Rgb) {
+        if p.len() < 3 || p.iter().flatten().any(|v| !v.is_finite()) {
+            return;
+        }
+        let lo = p.iter().map(|q| q[1]).fold(f64::INFINITY, f64::min);
+        let hi = p.iter().map(|q| q[1]).fold(f64::NEG_INFINITY, f64::max);
+        let y0 = lo.floor().max(0.0) as i64;
+        let y1 = hi.ceil().min(f64::from(self.height)) as i64;
+        let mut xs = Vec::new();
+        for y in y0..y1 {
+            let fy = y as f64 + 0.5;
+            xs.clear();
+            for (k, a) in p.iter().enumerate() {
+                let b = p[(k + 1) % p.len()];
+                if (a[1] <= fy) != (b[1] <= fy) {
+                    xs.push(a[0] + (fy - a[1]) / (b[1] - a[1]) * (b[0] - a[0]));
+                }
+            }
+            xs.sort_by(f64::total_cmp);
+            for span in xs.chunks_exact(2) {
+                let x0 = (span[0] - 0.5).ceil().max(0.0) as i64;
+                let x1 = (span[1] - 0.5).ceil().min(f64::from(self.width)) as i64;
+                for x in x0..x1 {
+                    if let Some(c) = self.pixel(x, y) {
+                        self.put(x, y, paint(x, y, c));
+                    }
+                }
+            }
+        }
+    }
+
     /// The image as PNG bytes (8-bit RGB).
     pub fn encode_png(&self) -> Result<Vec<u8>, RenderError> {
         let mut out = Vec::new();
@@ -217,5 +251,30 @@ mod tests {
         assert_eq!(c.pixel(1, 1), Some([7; 3]));
         let png = c.encode_png().unwrap();
         assert_eq!(&png[1..4], b"PNG");
+    }
+
+    #[test]
+    fn polygons_fill_the_pixel_centres_inside() {
+        let mut c = Canvas::new(10, 10, [255; 3]);
+        // A 4 x 4 square from (2, 2) and a triangle partly outside the canvas.
+        c.fill_polygon(
+            &[[2.0, 2.0], [6.0, 2.0], [6.0, 6.0], [2.0, 6.0]],
+            |_, _, _| [0; 3],
+        );
+        let inside = (0..10)
+            .flat_map(|y| (0..10).map(move |x| (x, y)))
+            .filter(|&(x, y)| c.pixel(x, y) == Some([0; 3]))
+            .count();
+        assert_eq!(inside, 16);
+        assert_eq!(c.pixel(2, 2), Some([0; 3]));
+        assert_eq!(c.pixel(6, 6), Some([255; 3]));
+        // The paint sees the current colour: only white pixels change.
+        c.fill_polygon(&[[-5.0, -5.0], [20.0, -5.0], [-5.0, 20.0]], |_, _, old| {
+            if old == [255; 3] { [9; 3] } else { old }
+        });
+        assert_eq!(c.pixel(3, 3), Some([0; 3]));
+        assert_eq!(c.pixel(0, 0), Some([9; 3]));
+        assert_eq!(c.pixel(9, 9), Some([255; 3]));
+        c.fill_polygon(&[[0.0, 0.0], [f64::NAN, 1.0], [1.0, 1.0]], |_, _, _| [1; 3]);
     }
 }

@@ -16,6 +16,7 @@
 //! | opening | blue | `#0072B2` |
 //! | unclassified | yellow | `#F0E442` |
 //! | border | black, white halo | `#000000` |
+//! | small region (noise, not a hole) | reddish purple, thin, pale fill | `#CC79A7`, `#EBC9DC` |
 //!
 //! Hole contours have a black halo so that they read on any shade of the surface;
 //! the surface itself is grey, so no class colour can be mistaken for data.
@@ -38,6 +39,10 @@ pub const OPENING: Rgb = [0, 114, 178];
 pub const UNCLASSIFIED: Rgb = [240, 228, 66];
 /// Border loops (with a [`WHITE`] halo).
 pub const BORDER: Rgb = [0, 0, 0];
+/// Thin outline of a region left out as small (Okabe-Ito reddish purple).
+pub const SMALL: Rgb = [204, 121, 167];
+/// Fill of the no-data pixels inside a small region: [`SMALL`] at 40 % on white.
+pub const SMALL_FILL: Rgb = [235, 201, 220];
 /// Halo around hole contours, text.
 pub const BLACK: Rgb = [0, 0, 0];
 /// Background without data, halo around borders.

@@ -18,11 +18,15 @@
 //!   clamped to [`Params::min_side`]..=[`Params::max_side`]. For `xy` views the
 //!   shade is a hill shade lit from the north-west and the height (higher is
 //!   lighter).
-//! * Over the data: border loops (black, white halo), hole contours (class colour,
-//!   black halo), islands (dashed, in their hole's colour), and each hole's id in a
-//!   white box beside its contour.
+//! * Over the data: the regions left out as small (contours under
+//!   `min_contour` points: noise, not holes) faintly, their no-data pixels pale
+//!   purple inside a thin outline; border loops (black, white halo), hole contours
+//!   (class colour, black halo), islands (dashed, in their hole's colour), and each
+//!   hole's id in a white box beside its contour. A hole smaller than
+//!   [`MARK_SIDE`] units across also gets a ring in its class colour around it,
+//!   so that a hole of a few pixels can be found at the image's size.
 //! * Under the data area, a legend strip: the title, then each class with its
-//!   count, border and island.
+//!   count, border, island and small region.
 //!
 //! Line widths and text scale with the data area: one unit is 1/400 of its longer
 //! side (at least 1 pixel); contours are 1.5 units wide with a 0.75-unit halo, and
@@ -36,7 +40,7 @@ use crate::view::{InputKind, P3, Projection};
 
 use super::canvas::{Canvas, Dash, RenderError};
 use super::font::{GLYPH, draw_text, text_width};
-use super::{BLACK, BORDER, Rgb, WHITE, class_colour};
+use super::{BLACK, BORDER, Rgb, SMALL, SMALL_FILL, WHITE, class_colour};
 
 /// Sizes of the overlay. `Default` gives the shipped values.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,6 +69,14 @@ impl Default for Params {
 }
 
 const BACKGROUND: Rgb = WHITE;
+
+/// Holes whose contour's box is under this many units on its longer side are
+/// ringed (the dragon sample's are 3 x 9 and 7 x 12 pixels, under 11 units).
+pub const MARK_SIDE: f64 = 12.0;
+
+/// Radius of the ring around a small hole, units (at least; larger when the
+/// hole's box needs it).
+const MARK_RADIUS: f64 = 6.0;
 const LEGEND_RULE: Rgb = [160, 160, 160];
 
 /// How view positions map to image pixels.
@@ -435,6 +447,29 @@ fn bbox(frame: &Frame, lp: &[u32]) -> Option<[f64; 4]> {
     b[0].is_finite().then_some(b)
 }
 
+/// The ring around a hole whose contour box `b` is under [`MARK_SIDE`] units on
+/// its longer side: centre and radius, pixels.
+fn small_hole_ring(frame: &Frame, b: [f64; 4]) -> Option<([f64; 2], f64)> {
+    let (w, h) = (b[2] - b[0], b[3] - b[1]);
+    if w.max(h) >= MARK_SIDE * frame.unit {
+        return None;
+    }
+    let r = (MARK_RADIUS * frame.unit).max(0.5 * w.hypot(h) + 2.0 * frame.unit);
+    Some(([0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3])], r))
+}
+
+/// A circle of radius `r` around `c`, `width` pixels wide.
+fn ring(canvas: &mut Canvas, c: [f64; 2], r: f64, width: f64, colour: Rgb) {
+    const SEGMENTS: usize = 48;
+    let at = |k: usize| {
+        let t = std::f64::consts::TAU * k as f64 / SEGMENTS as f64;
+        [c[0] + r * t.cos(), c[1] + r * t.sin()]
+    };
+    for k in 0..SEGMENTS {
+        canvas.line(at(k), at(k + 1), width, colour, None);
+    }
+}
+
 /// Where a label of `size` goes beside the contour box `b`: the first corner
 /// (right, left; top, bottom) that overlaps nothing `placed` (labels, contour
 /// boxes), else the right side shifted down until free.
@@ -501,6 +536,18 @@ pub fn render(o: &ViewOutcome, p: &Params) -> Canvas {
     let core = 1.5 * frame.unit;
     let halo = core + 1.5 * frame.unit;
     let dash = Some(4.0 * core);
+    for lp in &o.detection.small_regions {
+        let poly: Vec<[f64; 2]> = lp.iter().filter_map(|&i| frame.point(i)).collect();
+        if poly.len() == lp.len() {
+            canvas.fill_polygon(
+                &poly,
+                |_, _, old| {
+                    if old == BACKGROUND { SMALL_FILL } else { old }
+                },
+            );
+        }
+        draw_loop(&mut canvas, &frame, lp, frame.unit, SMALL, None);
+    }
     for b in &o.detection.borders {
         draw_loop(&mut canvas, &frame, &b.vertices, halo, WHITE, None);
         draw_loop(&mut canvas, &frame, &b.vertices, core, BORDER, None);
@@ -518,15 +565,29 @@ pub fn render(o: &ViewOutcome, p: &Params) -> Canvas {
             draw_loop(&mut canvas, &frame, island, core, c, dash);
         }
     }
-    // Labels avoid each other and every contour.
-    let mut placed: Vec<[f64; 4]> = o
+    // Holes of a few pixels get a ring; their label goes beside the ring.
+    let boxes: Vec<Option<[f64; 4]>> = o
         .holes
         .iter()
-        .filter_map(|h| bbox(&frame, &h.hole.contour))
+        .map(|h| {
+            let b = bbox(&frame, &h.hole.contour)?;
+            let Some((c, r)) = small_hole_ring(&frame, b) else {
+                return Some(b);
+            };
+            let colour = class_colour(h.classification.class);
+            ring(&mut canvas, c, r, halo, BLACK);
+            ring(&mut canvas, c, r, core, colour);
+            Some([c[0] - r, c[1] - r, c[0] + r, c[1] + r])
+        })
+        .collect();
+    // Labels avoid each other and every contour.
+    let mut placed: Vec<[f64; 4]> = boxes
+        .iter()
+        .flatten()
         .map(|b| [b[0] - halo, b[1] - halo, b[2] + halo, b[3] + halo])
         .collect();
-    for h in &o.holes {
-        let Some(b) = bbox(&frame, &h.hole.contour) else {
+    for (h, b) in o.holes.iter().zip(&boxes) {
+        let Some(b) = *b else {
             continue;
         };
         let text = h.hole.id.to_string();
@@ -591,6 +652,10 @@ fn legend_items(o: &ViewOutcome, p: &Params, width: u32, scale: u32) -> Vec<Item
     items.push(Item {
         swatch: Some((class_colour(Class::Opening), BLACK, true)),
         text: format!("island {islands}"),
+    });
+    items.push(Item {
+        swatch: Some((SMALL, SMALL_FILL, false)),
+        text: format!("small {}", o.detection.small_regions.len()),
     });
     items
 }

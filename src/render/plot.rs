@@ -1,6 +1,7 @@
 //! The irregularity plot of the paper's figure 8: each hole's score, grouped by
-//! class, with the class threshold as a dashed line. Hand-written SVG 1.1 text,
-//! no dependency.
+//! class, with the class threshold as a dashed line; the y axis names the
+//! [`Score`] plotted (the model's artifact probability or the paper's
+//! irregularity). Hand-written SVG 1.1 text, no dependency.
 //!
 //! Holes are grouped artifact, opening, unclassified (in that order, each in the
 //! order given); the x axis is the hole's position, the y axis its score. Marks
@@ -16,6 +17,55 @@ use crate::calibrate::LabeledScore;
 use crate::outcome::Class;
 
 use super::{BLACK, class_colour, hex};
+
+/// What the plotted values are: it names the plot's axis (and, through
+/// [`Score::name`], the callers' titles).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Score {
+    /// The `model` profile's score: the model's artifact probability.
+    Probability,
+    /// The `paper` profile's score: the irregularity `I` of the paper's eq. 13.
+    Irregularity,
+}
+
+impl Score {
+    /// The score of the first report that names its profile
+    /// (`params.classify.profile`), [`Score::Probability`] (the default profile)
+    /// when none does.
+    ///
+    /// ```
+    /// use lacuna::render::plot::Score;
+    /// let paper = serde_json::json!({"params": {"classify": {"profile": "paper"}}});
+    /// assert_eq!(Score::of_reports(&[paper]), Score::Irregularity);
+    /// assert_eq!(Score::of_reports(&[]), Score::Probability);
+    /// ```
+    pub fn of_reports(reports: &[serde_json::Value]) -> Score {
+        let profile = reports
+            .iter()
+            .find_map(|r| r.pointer("/params/classify/profile")?.as_str());
+        match profile {
+            Some("paper") => Score::Irregularity,
+            _ => Score::Probability,
+        }
+    }
+
+    /// What the values are, for a title: `Model artifact probability`, `Paper
+    /// irregularity`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Score::Probability => "Model artifact probability",
+            Score::Irregularity => "Paper irregularity",
+        }
+    }
+
+    /// The y axis' label.
+    pub fn axis(self) -> &'static str {
+        match self {
+            Score::Probability => "artifact probability (model)",
+            Score::Irregularity => "irregularity I (paper, eq. 13)",
+        }
+    }
+}
 
 /// One hole of the plot.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,20 +173,22 @@ fn mark(role: &str, class: Class, x: f64, y: f64, extra: &str) -> String {
 }
 
 /// The plot as an SVG document: `points` by class against the `threshold`
-/// (not drawn when not finite), with `title` on top.
+/// (not drawn when not finite), with `title` on top and the y axis named after
+/// `score`.
 ///
 /// ```
 /// use lacuna::classify::Class;
-/// use lacuna::render::plot::{irregularity_svg, PlotPoint};
+/// use lacuna::render::plot::{irregularity_svg, PlotPoint, Score};
 /// let pts = [
 ///     PlotPoint { value: 4.2, class: Class::Artifact, label: None },
 ///     PlotPoint { value: 1.3, class: Class::Opening, label: Some("hole 1".into()) },
 /// ];
-/// let svg = irregularity_svg(&pts, 3.1, "Irregularity");
+/// let svg = irregularity_svg(&pts, 3.1, Score::Irregularity, "Irregularity of 2 holes");
 /// assert!(svg.starts_with("<?xml"));
+/// assert!(svg.contains("irregularity I (paper, eq. 13)"));
 /// assert_eq!(svg.matches("class=\"mark ").count(), 2);
 /// ```
-pub fn irregularity_svg(points: &[PlotPoint], threshold: f64, title: &str) -> String {
+pub fn irregularity_svg(points: &[PlotPoint], threshold: f64, score: Score, title: &str) -> String {
     let shown: Vec<&PlotPoint> = CLASSES
         .iter()
         .flat_map(|&c| {
@@ -231,9 +283,10 @@ pub fn irregularity_svg(points: &[PlotPoint], threshold: f64, title: &str) -> St
     }
     let _ = writeln!(
         s,
-        "<text x=\"20\" y=\"{:.1}\" font-size=\"14\" text-anchor=\"middle\" transform=\"rotate(-90 20 {:.1})\">irregularity (score)</text>",
+        "<text x=\"20\" y=\"{:.1}\" font-size=\"14\" text-anchor=\"middle\" transform=\"rotate(-90 20 {:.1})\">{}</text>",
         TOP + ph / 2.0,
-        TOP + ph / 2.0
+        TOP + ph / 2.0,
+        score.axis()
     );
     let _ = writeln!(
         s,
@@ -319,13 +372,13 @@ mod tests {
                 label: Some("a<b & \"c\"".into()),
             },
         ];
-        let svg = irregularity_svg(&pts, f64::INFINITY, "x & y");
+        let svg = irregularity_svg(&pts, f64::INFINITY, Score::Probability, "x & y");
         assert!(svg.contains("x &amp; y"));
         assert!(svg.contains("a&lt;b &amp; &quot;c&quot;"));
         assert_eq!(svg.matches("<title>").count(), 1);
         assert!(svg.contains("1 without a finite score"));
         assert!(!svg.contains("class=\"threshold\""));
-        let empty = irregularity_svg(&[], 3.1, "");
+        let empty = irregularity_svg(&[], 3.1, Score::Irregularity, "");
         assert!(empty.ends_with("</svg>\n"));
     }
 
