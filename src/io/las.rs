@@ -27,8 +27,8 @@ pub const BATCH_BYTES: u64 = 16 << 20;
 /// Points decoded per batch, at most (fewer for long records).
 pub const BATCH: u64 = 65_536;
 
-/// Points per decoded batch for records of `record_length` bytes: [`BATCH`], or
-/// fewer so that a batch holds at most [`BATCH_BYTES`].
+/// Points per decoded batch for records of `record_length` bytes: `BATCH`, or
+/// fewer so that a batch holds at most `BATCH_BYTES`.
 pub fn batch_points(record_length: u64) -> u64 {
     (BATCH_BYTES / record_length.max(1)).clamp(1, BATCH)
 }
