@@ -10,7 +10,8 @@
 #       -> the paper profile on the same scenes: OUT/NAME/paper/..., thresholds
 #          from OUT/TRAIN_NAME/paper/eval.json when given
 #
-# Needs `cargo build --release` first (LACUNA overrides the binary).
+# Needs `cargo build --release` first (LACUNA overrides the binary) and jq. The EXR
+# of each scene is detected with `--baseline` set to its projector (labels JSON).
 set -euo pipefail
 BIN=${LACUNA:-target/release/lacuna}
 MODE=$1 OUT=$2 NAME=$3
@@ -21,9 +22,16 @@ if [ "$MODE" = data ]; then
   shift 2
   mkdir -p "$D/reports"
   "$BIN" synth --out "$D/scenes" --seed "$SEED" --count "$COUNT" --width 256 --height 192 "$@" 2>/dev/null
-  for fmt in exr ply; do
-    "$BIN" detect --no-timings --jobs 2 "$D/scenes"/scene-*."$fmt" --report "$D/reports/$fmt.jsonl" 2>/dev/null || true
-  done
+  # the depth maps one by one, each with its projector as the emitter baseline
+  # (the shadow cues); the scattered points in one batch (no grid: no shadow cues)
+  mkdir -p "$D/reports/exr.d"
+  for s in "$D/scenes"/scene-*.exr; do
+    n=$(basename "$s" .exr)
+    echo "$s $(jq -r '.projector | map(tostring) | join(",")' "$D/scenes/$n.labels.json") $D/reports/exr.d/$n.json"
+  done | xargs -P 2 -n 3 sh -c '"$0" detect --no-timings --jobs 1 "$1" --baseline="$2" --report "$3" 2>/dev/null || true' "$BIN"
+  cat "$D/reports/exr.d"/*.json > "$D/reports/exr.jsonl"
+  rm -r "$D/reports/exr.d"
+  "$BIN" detect --no-timings --jobs 2 "$D/scenes"/scene-*.ply --report "$D/reports/ply.jsonl" 2>/dev/null || true
   "$BIN" eval --data "$D/scenes" --reports "$D/reports" --json "$D/eval.json" \
     --labels-out "$D/reports/labels.tsv" > "$D/table.txt"
 else

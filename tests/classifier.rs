@@ -228,7 +228,7 @@ fn train_on_a_few_synth_scenes_writes_a_model_that_detect_uses() {
     let o = train(&model, &["--test", &reports]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
-        out.contains("training: ") && out.contains("nearer_share"),
+        out.contains("| all training | training |") && out.contains("nearer_share"),
         "{out}"
     );
     let m = Model::from_file(std::path::Path::new(&model)).unwrap();

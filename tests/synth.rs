@@ -255,3 +255,73 @@ fn default_variant_reproduces_the_benchmark_scenes_and_variants_change_them() {
 }
 
 const PINNED_SCENE_3: u64 = 0xe717_8e28_fbe9_8f47;
+
+#[test]
+fn furniture_scenes_have_slat_openings_thin_legs_people_shadows_and_glossy_dropouts() {
+    use lacuna::synth::furniture::OBJECT_NAMES;
+    use lacuna::synth::scene::{PatchKind, SceneFamily};
+    let furniture = Variant {
+        scenes: SceneFamily::Furniture,
+        ..Variant::default()
+    };
+    let (w, h) = (128, 96);
+    let meshes = lacuna::synth::scene::mesh_names();
+    let (mut slat_openings, mut glossy, mut person_shadows, mut thin) = (0, 0, 0, 0);
+    for seed in 0..12 {
+        let s = random_scene_with(seed, w, h, &furniture);
+        // deterministic, and not a benchmark scene
+        let again = random_scene_with(seed, w, h, &furniture);
+        assert_eq!(scene_files(&s, "f").unwrap(), scene_files(&again, "f").unwrap());
+        assert!(s.objects.iter().all(|o| {
+            OBJECT_NAMES.contains(&o.name.as_str()) || meshes.contains(&o.name.as_str())
+        }));
+        for o in &s.objects {
+            if let Shape::Cylinder { radius, .. } = o.placed.shape
+                && radius < 0.04
+            {
+                thin += 1;
+            }
+            if o.patches.iter().any(|p| p.kind == PatchKind::Glossy) {
+                assert!(o.name == "monitor" || o.name.starts_with("chair"));
+            }
+        }
+        let f = scene_files(&s, "f").unwrap();
+        let person = s.objects.iter().any(|o| o.name == "person");
+        for r in holes(&f.truth.labels.regions) {
+            if r.label == "opening" && r.object == "chair_back" {
+                assert_eq!(r.cause, "plate_opening");
+                slat_openings += 1;
+            }
+            if r.cause == "glossy" {
+                assert_eq!(r.label, "artifact");
+                glossy += 1;
+            }
+            if person && r.cause == "shadow" && r.pixels >= 20 {
+                person_shadows += 1;
+            }
+        }
+    }
+    assert!(slat_openings >= 3, "{slat_openings}");
+    assert!(glossy >= 1, "{glossy}");
+    assert!(person_shadows >= 1, "{person_shadows}");
+    assert!(thin >= 24, "{thin}");
+    // the mixed family takes each kind of scene
+    let mixed = Variant {
+        scenes: SceneFamily::Mixed,
+        ..Variant::default()
+    };
+    let kinds: Vec<bool> = (0..8)
+        .map(|seed| {
+            random_scene_with(seed, w, h, &mixed)
+                .objects
+                .iter()
+                .any(|o| o.name == "chair_seat")
+        })
+        .collect();
+    assert!(kinds.contains(&true) && kinds.contains(&false), "{kinds:?}");
+    // the benchmark family is unchanged (pinned in the test above)
+    assert_eq!(
+        scene_files(&random_scene_with(3, 64, 48, &Variant::default()), "s").unwrap(),
+        scene_files(&random_scene(3, 64, 48), "s").unwrap()
+    );
+}

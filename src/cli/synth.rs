@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 use lacuna::synth::SynthParams;
-use lacuna::synth::scene::{Dropouts, ObjectSet, ProjectorSide};
+use lacuna::synth::scene::{Dropouts, ObjectSet, ProjectorSide, SceneFamily};
 
 use super::{dflt, stage_args};
 
@@ -62,6 +62,14 @@ stage_args! {
             "lobes" => Dropouts::Lobes,
             "mixed" => Dropouts::Mixed,
             _ => Dropouts::Harmonic,
+        },
+
+        #[arg(long, value_parser = ["benchmark", "furniture", "mixed"],
+              help = dflt("Scene family: benchmark (plates and shells with designed openings, solids, meshes), furniture (rooms of tables, slatted chairs, thin legs, cables, people, glossy black monitors), mixed (either, half and half by seed)", "benchmark"))]
+        scenes: Option<String> => |p, v| p.variant.scenes = match v.as_str() {
+            "furniture" => SceneFamily::Furniture,
+            "mixed" => SceneFamily::Mixed,
+            _ => SceneFamily::Benchmark,
         },
 
         #[arg(long, value_parser = ["all", "basic", "meshes"],

@@ -51,7 +51,15 @@ stage_args! {
 
 /// Runs `lacuna train`: the report on stdout, the model to `--output`.
 pub fn train(a: &TrainArgs) -> Result<ExitCode> {
-    let set = train::load_dirs(&a.data)?;
+    let mut set = train::LabeledSet::default();
+    let mut per_folder = Vec::new();
+    for d in &a.data {
+        let s = train::load_dir(d)?;
+        per_folder.push((d.display().to_string(), s.samples.clone()));
+        set.samples.extend(s.samples);
+        set.unmatched.extend(s.unmatched);
+        set.unscored.extend(s.unscored);
+    }
     let mut params = TrainParams::default();
     a.params.apply(&mut params)?;
     if !a.features.is_empty() {
@@ -74,7 +82,7 @@ pub fn train(a: &TrainArgs) -> Result<ExitCode> {
     for d in &a.test {
         tests.push((d.display().to_string(), train::load_dir(d)?.samples));
     }
-    print!("{}", train::report(&model, &set.samples, &tests));
+    print!("{}", train::report(&model, &per_folder, &tests));
     if let Some(out) = &a.output {
         write_atomic(&Target::parse(out), model.to_json().as_bytes())?;
         if out != "-" {

@@ -30,6 +30,8 @@ pub struct Sample {
     pub values: FeatureValues,
     /// Whether it is an artifact.
     pub artifact: bool,
+    /// The hole's `contour_points` (for the size-only rule), when reported.
+    pub points: Option<f64>,
 }
 
 /// The labeled holes of some folders.
@@ -150,6 +152,7 @@ pub fn join(labels: &[HoleLabel], reports: &[serde_json::Value]) -> Result<Label
             Some(h) => out.samples.push(Sample {
                 values: hole_values(h),
                 artifact: l.artifact,
+                points: h.get("contour_points").and_then(|v| v.as_f64()),
             }),
         }
     }
@@ -367,6 +370,99 @@ pub struct Evaluation {
     pub confusion: Confusion,
     /// Balanced accuracy at the threshold.
     pub balanced_accuracy: f64,
+    /// The highest share of artifacts called artifact at a threshold that calls
+    /// at least [`OPENING_RECALL`] of the openings opening (chosen on these
+    /// samples: a property of the ranking, not of the model's threshold).
+    pub artifact_recall_at_opening_recall: Option<f64>,
+    /// The best size-only rule on these samples (in-sample, an optimistic bound).
+    pub size_rule: Option<SizeRule>,
+}
+
+/// The opening recall at which [`Evaluation::artifact_recall_at_opening_recall`]
+/// is read (the RGB-D target of issue #13).
+pub const OPENING_RECALL: f64 = 0.9;
+
+/// A size-only rule: "artifact if `contour_points` is larger (or smaller) than
+/// `threshold`", the better direction with its threshold chosen on the samples
+/// it is scored on.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SizeRule {
+    /// `true`: larger holes are artifacts.
+    pub larger_is_artifact: bool,
+    /// The contour-point threshold.
+    pub threshold: f64,
+    /// Balanced accuracy of the rule on the samples.
+    pub balanced_accuracy: f64,
+}
+
+/// The best size-only rule on `samples` (those with `points`); `None` without
+/// both classes.
+///
+/// ```
+/// use lacuna::model::FeatureValues;
+/// use lacuna::model::train::{size_rule, Sample};
+/// let s = |points: f64, artifact| Sample { values: FeatureValues::default(), artifact, points: Some(points) };
+/// let r = size_rule(&[s(10.0, false), s(20.0, false), s(40.0, true), s(50.0, true)]).unwrap();
+/// assert!(r.larger_is_artifact && r.threshold == 30.0 && r.balanced_accuracy == 1.0);
+/// ```
+pub fn size_rule(samples: &[Sample]) -> Option<SizeRule> {
+    let scored = |sign: f64| -> Vec<LabeledScore> {
+        samples
+            .iter()
+            .filter_map(|s| {
+                s.points.map(|p| LabeledScore {
+                    score: sign * p,
+                    artifact: s.artifact,
+                })
+            })
+            .collect()
+    };
+    let larger = calibrate::calibrate(&scored(1.0)).ok()?;
+    let smaller = calibrate::calibrate(&scored(-1.0)).ok()?;
+    Some(if smaller.balanced_accuracy > larger.balanced_accuracy {
+        SizeRule {
+            larger_is_artifact: false,
+            threshold: -smaller.threshold,
+            balanced_accuracy: smaller.balanced_accuracy,
+        }
+    } else {
+        SizeRule {
+            larger_is_artifact: true,
+            threshold: larger.threshold,
+            balanced_accuracy: larger.balanced_accuracy,
+        }
+    })
+}
+
+/// The highest artifact recall among thresholds whose opening recall is at
+/// least `min_opening_recall`; `None` without both classes.
+///
+/// ```
+/// use lacuna::calibrate::LabeledScore;
+/// use lacuna::model::train::artifact_recall_at;
+/// let s = [(0.1, false), (0.2, false), (0.3, true), (0.4, false), (0.9, true)]
+///     .map(|(score, artifact)| LabeledScore { score, artifact });
+/// // calling all three openings opening needs a threshold >= 0.4: one artifact of two
+/// assert_eq!(artifact_recall_at(&s, 1.0), Some(0.5));
+/// assert_eq!(artifact_recall_at(&s, 0.6), Some(1.0));
+/// ```
+pub fn artifact_recall_at(scored: &[LabeledScore], min_opening_recall: f64) -> Option<f64> {
+    let artifacts = scored.iter().filter(|s| s.artifact).count();
+    let openings = scored.len() - artifacts;
+    if artifacts == 0 || openings == 0 {
+        return None;
+    }
+    let mut thresholds: Vec<f64> = scored.iter().map(|s| s.score).collect();
+    thresholds.push(f64::NEG_INFINITY);
+    let mut best: Option<f64> = None;
+    for t in thresholds {
+        let c = Confusion::at(scored, t);
+        if c.true_negatives as f64 >= min_opening_recall * openings as f64 - 1e-9 {
+            let r = c.true_positives as f64 / artifacts as f64;
+            best = Some(best.map_or(r, |b: f64| b.max(r)));
+        }
+    }
+    best
 }
 
 /// Scores `samples` with `model`.
@@ -383,6 +479,8 @@ pub fn evaluate(model: &Model, samples: &[Sample]) -> Evaluation {
         auc: calibrate::auc(&scored),
         confusion,
         balanced_accuracy: confusion.balanced_accuracy(),
+        artifact_recall_at_opening_recall: artifact_recall_at(&scored, OPENING_RECALL),
+        size_rule: size_rule(samples),
     }
 }
 
@@ -425,32 +523,61 @@ fn fmt_auc(a: Option<f64>) -> String {
     a.map_or_else(|| "-".into(), |v| format!("{v:.3}"))
 }
 
-fn eval_line(name: &str, model: &Model, samples: &[Sample]) -> String {
+fn ratio(a: usize, b: usize) -> String {
+    format!("{a}/{b}")
+}
+
+/// One row of the per-source table: `| set | role | holes | AUC | ... |`.
+fn table_row(name: &str, role: &str, model: &Model, samples: &[Sample]) -> String {
     let artifacts = samples.iter().filter(|s| s.artifact).count();
     let e = evaluate(model, samples);
     let c = e.confusion;
+    let f3 = |v: Option<f64>| v.map_or_else(|| "-".into(), |v| format!("{v:.3}"));
+    let size = e.size_rule.map(|r| r.balanced_accuracy);
+    let margin = size.map(|s| e.balanced_accuracy - s);
     format!(
-        "{name}: {} holes ({artifacts} artifact, {} opening): AUC {}, balanced accuracy {:.3}, \
-         artifacts called artifact {}/{}, openings called opening {}/{}\n",
+        "| {name} | {role} | {} ({artifacts} / {}) | {} | {:.3} | {} | {} | {} | {} | {} |\n",
         samples.len(),
         samples.len() - artifacts,
-        fmt_auc(e.auc),
+        f3(e.auc),
         e.balanced_accuracy,
-        c.true_positives,
-        c.true_positives + c.false_negatives,
-        c.true_negatives,
-        c.true_negatives + c.false_positives,
+        ratio(c.true_positives, c.true_positives + c.false_negatives),
+        ratio(c.true_negatives, c.true_negatives + c.false_positives),
+        f3(e.artifact_recall_at_opening_recall),
+        f3(size),
+        margin.map_or_else(|| "-".into(), |m| format!("{m:+.3}")),
     )
 }
 
-/// The text `lacuna train` prints: the model's figures on its training data and
-/// on each held-out set, the AUC of every feature alone on each, and the
-/// coefficients.
-pub fn report(model: &Model, training: &[Sample], tests: &[(String, Vec<Sample>)]) -> String {
-    let mut out = eval_line("training", model, training);
-    for (name, s) in tests {
-        out += &eval_line(&format!("held out {name}"), model, s);
+/// The text `lacuna train` prints: a Markdown table with one row per training
+/// and held-out folder (the model's AUC, balanced accuracy and calls at its
+/// threshold, the artifact recall at [`OPENING_RECALL`], the best size-only rule
+/// in-sample and the margin over it), the pooled training row, the AUC of every
+/// feature alone on each set, and the coefficients.
+pub fn report(
+    model: &Model,
+    training: &[(String, Vec<Sample>)],
+    tests: &[(String, Vec<Sample>)],
+) -> String {
+    let mut out = format!(
+        "| set | role | holes (artifact / opening) | AUC | balanced accuracy (threshold {}) \
+         | artifacts called artifact | openings called opening \
+         | artifact recall at opening recall >= {OPENING_RECALL:.2} \
+         | size rule balanced accuracy (in-sample) | margin |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        model.threshold
+    );
+    let pooled: Vec<Sample> = training.iter().flat_map(|(_, s)| s.clone()).collect();
+    if training.len() > 1 {
+        for (name, s) in training {
+            out += &table_row(name, "training", model, s);
+        }
     }
+    out += &table_row("all training", "training", model, &pooled);
+    for (name, s) in tests {
+        out += &table_row(name, "held out", model, s);
+    }
+    let training = pooled.as_slice();
     out += "\nfeature AUC alone (artifact = positive; below 0.5: higher means opening)\n";
     out += &format!("{:<20} {:>8}", "feature", "training");
     for (i, _) in tests.iter().enumerate() {
@@ -487,6 +614,7 @@ mod tests {
         Sample {
             values: FeatureValues(vec![("nearer_share", Some(a)), ("compactness", Some(b))]),
             artifact,
+            points: None,
         }
     }
 

@@ -2,7 +2,8 @@
 //!
 //! * [`fixtures`]: analytic test fixtures (planar grids with gaps, two planes).
 //! * The virtual range scanner behind `lacuna synth`: [`scene`] (objects, sensor,
-//!   the seeded scene generator), [`raycast`] (shapes and rays), [`sensor`] (what
+//!   the seeded scene generator), [`furniture`] (the second scene family: rooms of
+//!   furniture, cables, people, glossy monitors), [`raycast`] (shapes and rays), [`sensor`] (what
 //!   each pixel measures and why it may not), [`labels`] (the truth: hole regions,
 //!   label image), [`obj`] (the OBJ reader for the shipped meshes).
 //!
@@ -11,6 +12,7 @@
 //! The file formats are described in `docs/BENCHMARK.md`.
 
 pub mod fixtures;
+pub mod furniture;
 pub mod labels;
 pub mod obj;
 pub mod raycast;

@@ -74,6 +74,13 @@ impl Frame {
     pub fn to_local(&self, p: V3) -> V3 {
         self.dir_to_local(sub(p, self.origin))
     }
+    /// The frame `inner` placed inside this one: `self.to_world(inner.to_world(p))`.
+    pub fn then(&self, inner: &Frame) -> Frame {
+        Frame {
+            origin: self.to_world(inner.origin),
+            rot: matmul(&self.rot, &inner.rot),
+        }
+    }
 }
 
 fn matmul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {

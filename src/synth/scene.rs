@@ -24,6 +24,10 @@ pub enum PatchKind {
     /// Dim material: its maximum range is shorter than its distance, so it is
     /// out of range.
     Dim,
+    /// Glossy black material (a monitor, a lacquered chair): absorbs the diffuse
+    /// light and mirrors the rest away, so it returns only within half of
+    /// `sensor.specular_deg` of normal incidence.
+    Glossy,
 }
 
 /// A patch of material with a ragged edge: points within
@@ -227,11 +231,11 @@ pub fn wall(z: f64, yaw: f64) -> Object {
     }
 }
 
-fn range(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
+pub(crate) fn range(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
     lo + (hi - lo) * rng.next_f64()
 }
 
-fn pick(rng: &mut Rng, n: usize) -> usize {
+pub(crate) fn pick(rng: &mut Rng, n: usize) -> usize {
     ((rng.next_f64() * n as f64) as usize).min(n.saturating_sub(1))
 }
 
@@ -268,7 +272,7 @@ fn random_cutout(rng: &mut Rng, c: [f64; 2], size: f64) -> Cutout {
 }
 
 /// Up to `n` non-overlapping cutouts inside `|x| < half[0]`, `|y| < half[1]`.
-fn random_cutouts(rng: &mut Rng, half: [f64; 2], n: usize) -> Vec<Cutout> {
+pub(crate) fn random_cutouts(rng: &mut Rng, half: [f64; 2], n: usize) -> Vec<Cutout> {
     let mut placed: Vec<([f64; 2], f64)> = Vec::new();
     let mut out = Vec::new();
     for _ in 0..n * 20 {
@@ -294,7 +298,7 @@ fn random_cutouts(rng: &mut Rng, half: [f64; 2], n: usize) -> Vec<Cutout> {
     out
 }
 
-fn random_patch(rng: &mut Rng, center: V3) -> Patch {
+pub(crate) fn random_patch(rng: &mut Rng, center: V3) -> Patch {
     let kind = patch_kind(rng);
     let nh = 2 + pick(rng, 8);
     let harmonics = (0..nh)
@@ -324,7 +328,7 @@ fn patch_kind(rng: &mut Rng) -> PatchKind {
 
 /// The second ragged-edge generator: 3-10 balls, each placed by a random step
 /// from an earlier one, radii 0.3-1 of an overall size log-uniform in 2-30 cm.
-fn lobed_patch(rng: &mut Rng, center: V3) -> Patch {
+pub(crate) fn lobed_patch(rng: &mut Rng, center: V3) -> Patch {
     let kind = patch_kind(rng);
     let size = (range(rng, 0.02f64.ln(), 0.3f64.ln())).exp();
     let n = 3 + pick(rng, 8);
@@ -355,7 +359,7 @@ fn lobed_patch(rng: &mut Rng, center: V3) -> Patch {
 
 /// A random position in front of the camera at depth `z`, inside the central
 /// `spread` of the view.
-fn in_view(rng: &mut Rng, z: f64, s: &Sensor, spread: f64) -> V3 {
+pub(crate) fn in_view(rng: &mut Rng, z: f64, s: &Sensor, spread: f64) -> V3 {
     let tx = (s.hfov.to_radians() / 2.0).tan();
     let ty = tx * s.height as f64 / s.width as f64;
     [
@@ -406,6 +410,21 @@ pub enum ObjectSet {
     Meshes,
 }
 
+/// Which kind of scene the generator builds (`lacuna synth --scenes`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SceneFamily {
+    /// Plates and shells with designed openings, solids and meshes in front of a
+    /// wall (the benchmark's scenes, [`random_scene`]).
+    #[default]
+    Benchmark,
+    /// Rooms dominated by furniture ([`super::furniture::furniture_scene`]):
+    /// tables and chairs on thin legs, slatted chair backs, cables, people,
+    /// glossy black monitors, cabinets, mugs and teapots.
+    Furniture,
+    /// Either, at random per seed (half and half).
+    Mixed,
+}
+
 /// Settings of the scene generator beyond the seed and image size; the default
 /// is the benchmark's generator ([`random_scene`]), the others are the variants
 /// of the classifier's generalization test (docs/BENCHMARK.md, "Classifier").
@@ -419,8 +438,10 @@ pub struct Variant {
     pub projector: ProjectorSide,
     /// The dropout patches' edge generator.
     pub dropouts: Dropouts,
-    /// The object set.
+    /// The object set (benchmark scenes).
     pub objects: ObjectSet,
+    /// The kind of scene.
+    pub scenes: SceneFamily,
 }
 
 impl Default for Variant {
@@ -431,6 +452,7 @@ impl Default for Variant {
             projector: ProjectorSide::Random,
             dropouts: Dropouts::Harmonic,
             objects: ObjectSet::All,
+            scenes: SceneFamily::Benchmark,
         }
     }
 }
@@ -451,9 +473,24 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
 /// objects and patches); the dropout and object settings change the random stream
 /// from their first use on.
 pub fn random_scene_with(seed: u64, width: u32, height: u32, v: &Variant) -> Scene {
+    let furniture = match v.scenes {
+        SceneFamily::Benchmark => false,
+        SceneFamily::Furniture => true,
+        SceneFamily::Mixed => Rng::new(seed ^ 0xFA41_1717).next_f64() < 0.5,
+    };
+    if furniture {
+        return super::furniture::furniture_scene(seed, width, height, v);
+    }
     let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
+    let sensor = random_sensor(&mut rng, width, height, v);
+    benchmark_objects(&mut rng, seed, sensor, v)
+}
+
+/// The sensor of a generated scene (projector side and baseline, range,
+/// grazing and specular limits, noise, quantization), drawn from `rng`.
+pub(crate) fn random_sensor(rng: &mut Rng, width: u32, height: u32, v: &Variant) -> Sensor {
     let side = if rng.next_f64() < 0.5 { 1.0 } else { -1.0 };
-    let baseline = range(&mut rng, 0.04, 0.15) * v.baseline_scale;
+    let baseline = range(rng, 0.04, 0.15) * v.baseline_scale;
     let projector = match v.projector {
         ProjectorSide::Random => [side * baseline, 0.0, 0.0],
         ProjectorSide::Left => [-baseline, 0.0, 0.0],
@@ -461,21 +498,24 @@ pub fn random_scene_with(seed: u64, width: u32, height: u32, v: &Variant) -> Sce
         ProjectorSide::Above => [0.0, -baseline, 0.0],
         ProjectorSide::Below => [0.0, baseline, 0.0],
     };
-    let sensor = Sensor {
+    Sensor {
         width,
         height,
         hfov: 60.0,
         projector: Some(projector),
-        max_range: range(&mut rng, 5.5, 9.0),
-        grazing_deg: range(&mut rng, 72.0, 82.0),
-        specular_deg: range(&mut rng, 15.0, 35.0),
-        noise: range(&mut rng, 0.0005, 0.002) * v.noise_scale,
-        quantization: range(&mut rng, 0.0, 0.0015) * v.noise_scale,
-    };
+        max_range: range(rng, 5.5, 9.0),
+        grazing_deg: range(rng, 72.0, 82.0),
+        specular_deg: range(rng, 15.0, 35.0),
+        noise: range(rng, 0.0005, 0.002) * v.noise_scale,
+        quantization: range(rng, 0.0, 0.0015) * v.noise_scale,
+    }
+}
+
+fn benchmark_objects(rng: &mut Rng, seed: u64, sensor: Sensor, v: &Variant) -> Scene {
     let mut objects = Vec::new();
     if rng.next_f64() < 0.8 {
-        let z = range(&mut rng, 3.0, 6.0);
-        objects.push(wall(z, range(&mut rng, -0.35, 0.35)));
+        let z = range(rng, 3.0, 6.0);
+        objects.push(wall(z, range(rng, -0.35, 0.35)));
     }
     if rng.next_f64() < 0.4 {
         objects.push(Object {
@@ -486,48 +526,48 @@ pub fn random_scene_with(seed: u64, width: u32, height: u32, v: &Variant) -> Sce
                     cutouts: Vec::new(),
                 },
                 frame: Frame::new(
-                    [0.0, range(&mut rng, 0.9, 1.5), 5.0],
+                    [0.0, range(rng, 0.9, 1.5), 5.0],
                     0.0,
-                    PI / 2.0 + range(&mut rng, -0.1, 0.1),
+                    PI / 2.0 + range(rng, -0.1, 0.1),
                     0.0,
                 ),
             },
             patches: Vec::new(),
         });
     }
-    let n = 2 + pick(&mut rng, 4);
+    let n = 2 + pick(rng, 4);
     for _ in 0..n {
-        let z = range(&mut rng, 1.2, 3.2);
-        let pos = in_view(&mut rng, z, &sensor, 0.55);
+        let z = range(rng, 1.2, 3.2);
+        let pos = in_view(rng, z, &sensor, 0.55);
         let frame = Frame::new(
             pos,
-            range(&mut rng, -0.9, 0.9),
-            range(&mut rng, -0.6, 0.6),
-            range(&mut rng, -PI, PI),
+            range(rng, -0.9, 0.9),
+            range(rng, -0.6, 0.6),
+            range(rng, -PI, PI),
         );
         let choice = match v.objects {
-            ObjectSet::All => pick(&mut rng, 10),
-            ObjectSet::Basic => pick(&mut rng, 8),
+            ObjectSet::All => pick(rng, 10),
+            ObjectSet::Basic => pick(rng, 8),
             ObjectSet::Meshes => 8,
         };
         let obj = match choice {
             0..=2 => {
-                let half = [range(&mut rng, 0.25, 0.7), range(&mut rng, 0.2, 0.6)];
-                let k = 1 + pick(&mut rng, 3);
-                let cutouts = random_cutouts(&mut rng, half, k);
+                let half = [range(rng, 0.25, 0.7), range(rng, 0.2, 0.6)];
+                let k = 1 + pick(rng, 3);
+                let cutouts = random_cutouts(rng, half, k);
                 ("plate", Shape::Plate { half, cutouts })
             }
             3..=4 => {
-                let radius = range(&mut rng, 0.3, 1.2);
-                let half_angle = range(&mut rng, 0.4, 1.1);
-                let half_height = range(&mut rng, 0.2, 0.55);
-                let k = 1 + pick(&mut rng, 2);
-                let cutouts = random_cutouts(&mut rng, [radius * half_angle, half_height], k);
+                let radius = range(rng, 0.3, 1.2);
+                let half_angle = range(rng, 0.4, 1.1);
+                let half_height = range(rng, 0.2, 0.55);
+                let k = 1 + pick(rng, 2);
+                let cutouts = random_cutouts(rng, [radius * half_angle, half_height], k);
                 // concave (seen from inside) half of the time
                 let frame = if rng.next_f64() < 0.5 {
-                    Frame::new(pos, PI + range(&mut rng, -0.5, 0.5), 0.0, 0.0)
+                    Frame::new(pos, PI + range(rng, -0.5, 0.5), 0.0, 0.0)
                 } else {
-                    Frame::new(pos, range(&mut rng, -0.5, 0.5), 0.0, 0.0)
+                    Frame::new(pos, range(rng, -0.5, 0.5), 0.0, 0.0)
                 };
                 objects.push(Object {
                     name: "shell".into(),
@@ -547,36 +587,36 @@ pub fn random_scene_with(seed: u64, width: u32, height: u32, v: &Variant) -> Sce
             5 => (
                 "sphere",
                 Shape::Sphere {
-                    radius: range(&mut rng, 0.1, 0.4),
+                    radius: range(rng, 0.1, 0.4),
                 },
             ),
             6 => (
                 "box",
                 Shape::Cuboid {
                     half: [
-                        range(&mut rng, 0.08, 0.35),
-                        range(&mut rng, 0.08, 0.35),
-                        range(&mut rng, 0.08, 0.35),
+                        range(rng, 0.08, 0.35),
+                        range(rng, 0.08, 0.35),
+                        range(rng, 0.08, 0.35),
                     ],
                 },
             ),
             7 => (
                 "cylinder",
                 Shape::Cylinder {
-                    radius: range(&mut rng, 0.08, 0.3),
-                    half_height: range(&mut rng, 0.1, 0.4),
+                    radius: range(rng, 0.08, 0.3),
+                    half_height: range(rng, 0.1, 0.4),
                 },
             ),
             _ => {
                 let names = mesh_names();
-                let name = names[pick(&mut rng, names.len())];
+                let name = names[pick(rng, names.len())];
                 let f = Frame::new(
                     pos,
-                    range(&mut rng, -0.7, 0.7),
-                    range(&mut rng, -0.4, 0.4),
-                    range(&mut rng, -0.2, 0.2),
+                    range(rng, -0.7, 0.7),
+                    range(rng, -0.4, 0.4),
+                    range(rng, -0.2, 0.2),
                 );
-                if let Some(o) = mesh_object(name, range(&mut rng, 0.5, 1.1), f) {
+                if let Some(o) = mesh_object(name, range(rng, 0.5, 1.1), f) {
                     objects.push(o);
                 }
                 continue;
@@ -592,9 +632,26 @@ pub fn random_scene_with(seed: u64, width: u32, height: u32, v: &Variant) -> Sce
         });
     }
     // material patches on visible surfaces: aim at a random pixel, patch where it hits
-    let count = pick(&mut rng, 5);
+    let count = pick(rng, 5);
+    add_patches(rng, &mut objects, &sensor, v.dropouts, count);
+    Scene {
+        seed,
+        sensor,
+        objects,
+    }
+}
+
+/// `count` material patches on visible surfaces: each aims at a random pixel of
+/// the central 80% of the view and lies where that ray first hits a surface.
+pub(crate) fn add_patches(
+    rng: &mut Rng,
+    objects: &mut [Object],
+    sensor: &Sensor,
+    dropouts: Dropouts,
+    count: usize,
+) {
     for _ in 0..count {
-        let target = in_view(&mut rng, 1.0, &sensor, 0.8);
+        let target = in_view(rng, 1.0, sensor, 0.8);
         let d = normalize(target);
         let mut best: Option<(usize, f64)> = None;
         for (i, o) in objects.iter().enumerate() {
@@ -609,23 +666,18 @@ pub fn random_scene_with(seed: u64, width: u32, height: u32, v: &Variant) -> Sce
             }
         }
         if let Some((i, t)) = best {
-            let lobes = match v.dropouts {
+            let lobes = match dropouts {
                 Dropouts::Harmonic => false,
                 Dropouts::Lobes => true,
                 Dropouts::Mixed => rng.next_f64() < 0.5,
             };
             let c = add([0.0; 3], scale(d, t));
             let p = if lobes {
-                lobed_patch(&mut rng, c)
+                lobed_patch(rng, c)
             } else {
-                random_patch(&mut rng, c)
+                random_patch(rng, c)
             };
             objects[i].patches.push(p);
         }
-    }
-    Scene {
-        seed,
-        sensor,
-        objects,
     }
 }

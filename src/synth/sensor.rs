@@ -4,7 +4,7 @@
 //! gets a depth and why not.
 //!
 //! Order of the tests at the first surface hit: out of range, grazing incidence,
-//! material patch (dark, specular, dim), projector shadow (the projector cannot see
+//! material patch (dark, specular, dim, glossy black), projector shadow (the projector cannot see
 //! the point: occluded, or the surface faces away from it). A valid return gets
 //! Gaussian depth noise of standard deviation `noise z^2` and is quantized to steps
 //! of `quantization z^2` (disparity quantization).
@@ -23,6 +23,8 @@ pub enum Cause {
     Dark,
     /// Specular material near the mirror direction.
     Specular,
+    /// Glossy black material away from normal incidence.
+    Glossy,
     /// Incidence too grazing for a return.
     Grazing,
     /// Nothing within range (no surface, a surface too far, or a dim one).
@@ -36,6 +38,7 @@ impl Cause {
             Cause::Shadow => "shadow",
             Cause::Dark => "dark",
             Cause::Specular => "specular",
+            Cause::Glossy => "glossy",
             Cause::Grazing => "grazing",
             Cause::OutOfRange => "out_of_range",
         }
@@ -122,6 +125,10 @@ pub fn sample(scene: &Scene, k: &Intrinsics, u: f64, v: f64, rng: &mut Rng) -> S
                     return invalid(Cause::Specular);
                 }
                 PatchKind::Specular => {}
+                PatchKind::Glossy if cos_in < (s.specular_deg / 2.0).to_radians().cos() => {
+                    return invalid(Cause::Glossy);
+                }
+                PatchKind::Glossy => {}
             }
         }
     }
