@@ -4,6 +4,7 @@
 # `lacuna eval --labels-out` for the labels TSV that `lacuna train` reads.
 #
 #   bash benches/cls_train.sh data OUT NAME SEED COUNT [SYNTH FLAGS...]
+#       (W, H: image size, default 256 x 192)
 #       -> OUT/NAME/scenes (synth), OUT/NAME/reports/{exr,ply}.jsonl + labels.tsv,
 #          OUT/NAME/table.txt (eval, default model profile), OUT/NAME/eval.json
 #   bash benches/cls_train.sh paper OUT NAME [TRAIN_NAME]
@@ -21,7 +22,7 @@ if [ "$MODE" = data ]; then
   SEED=$1 COUNT=$2
   shift 2
   mkdir -p "$D/reports"
-  "$BIN" synth --out "$D/scenes" --seed "$SEED" --count "$COUNT" --width 256 --height 192 "$@" 2>/dev/null
+  "$BIN" synth --out "$D/scenes" --seed "$SEED" --count "$COUNT" --width "${W:-256}" --height "${H:-192}" "$@" 2>/dev/null
   # the depth maps one by one, each with its projector as the emitter baseline
   # (the shadow cues); the scattered points in one batch (no grid: no shadow cues)
   mkdir -p "$D/reports/exr.d"
