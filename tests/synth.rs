@@ -271,7 +271,10 @@ fn furniture_scenes_have_slat_openings_thin_legs_people_shadows_and_glossy_dropo
         let s = random_scene_with(seed, w, h, &furniture);
         // deterministic, and not a benchmark scene
         let again = random_scene_with(seed, w, h, &furniture);
-        assert_eq!(scene_files(&s, "f").unwrap(), scene_files(&again, "f").unwrap());
+        assert_eq!(
+            scene_files(&s, "f").unwrap(),
+            scene_files(&again, "f").unwrap()
+        );
         assert!(s.objects.iter().all(|o| {
             OBJECT_NAMES.contains(&o.name.as_str()) || meshes.contains(&o.name.as_str())
         }));

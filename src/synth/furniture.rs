@@ -127,7 +127,11 @@ fn table(rng: &mut Rng, room: &Frame, floor_y: f64, out: &mut Vec<Object>) {
     }
     if rng.next_f64() < 0.5 {
         // a mug or a teapot on the table
-        let name = if rng.next_f64() < 0.6 { "mug" } else { "teapot" };
+        let name = if rng.next_f64() < 0.6 {
+            "mug"
+        } else {
+            "teapot"
+        };
         let size = range(rng, 0.12, 0.3);
         let at = piece.to_world([range(rng, -0.6, 0.6) * hx, 0.0, range(rng, -0.6, 0.6) * hz]);
         let f = Frame::new(
@@ -219,8 +223,8 @@ fn cable(rng: &mut Rng, room: &Frame, floor_y: f64, out: &mut Vec<Object>) {
     let len = range(rng, 0.3, 1.0);
     let z = range(rng, 1.2, 3.0);
     let (y, roll) = match pick(rng, 3) {
-        0 => (floor_y - 0.8 - len, 0.0),                          // hanging
-        1 => (floor_y - range(rng, 0.3, 1.2), PI / 2.0),          // across
+        0 => (floor_y - 0.8 - len, 0.0),                 // hanging
+        1 => (floor_y - range(rng, 0.3, 1.2), PI / 2.0), // across
         _ => (floor_y - range(rng, 0.5, 1.4), range(rng, -1.2, 1.2)), // slanted
     };
     out.push(placed(
@@ -252,7 +256,12 @@ fn person(rng: &mut Rng, room: &Frame, floor_y: f64, out: &mut Vec<Object>) {
                 half_height: leg_hh,
             },
             room,
-            Frame::new([x + side * torso_r * 0.5, floor_y - leg_hh, z], 0.0, 0.0, 0.0),
+            Frame::new(
+                [x + side * torso_r * 0.5, floor_y - leg_hh, z],
+                0.0,
+                0.0,
+                0.0,
+            ),
         ));
     }
     let torso_y = floor_y - 2.0 * leg_hh - torso_hh;
@@ -285,7 +294,11 @@ fn board(rng: &mut Rng, room: &Frame, floor_y: f64, wall_z: f64, out: &mut Vec<O
         Shape::Plate { half, cutouts },
         room,
         Frame::new(
-            [range(rng, -1.0, 1.0), floor_y - half[1] - range(rng, 0.0, 0.8), z],
+            [
+                range(rng, -1.0, 1.0),
+                floor_y - half[1] - range(rng, 0.0, 0.8),
+                z,
+            ],
             range(rng, -0.4, 0.4),
             0.0,
             0.0,
