@@ -33,6 +33,14 @@ pub struct Config {
     pub classify: classify::Params,
 }
 
+/// Largest derivative window half-width `characterize.q`.
+pub const MAX_Q: usize = 64;
+/// Longest entropy history `characterize.history` (the estimators' cost grows
+/// with it; the paper uses 2).
+pub const MAX_HISTORY: usize = 16;
+/// Most neighbours for `characterize.pca_neighbours` and `min_cluster_size`.
+pub const MAX_NEIGHBOURS: usize = 1024;
+
 /// A parameter out of its range, or an unreadable config file.
 #[derive(Debug, Error)]
 #[non_exhaustive]
@@ -113,7 +121,12 @@ impl Config {
             }
         }
         if let Some(m) = r.max_depth {
-            check(m > 0.0, "read.max_depth", m, "must be positive")?;
+            check(
+                m.is_finite() && m > 0.0,
+                "read.max_depth",
+                m,
+                "must be a positive number",
+            )?;
         }
         if let Some(s) = r.depth_scale {
             check(
@@ -169,6 +182,66 @@ impl Config {
                 )?;
             }
         }
+        let ch = &self.characterize;
+        check(
+            (1..=MAX_Q).contains(&ch.q),
+            "characterize.q",
+            ch.q,
+            "must be between 1 and 64",
+        )?;
+        check(
+            (1..=MAX_HISTORY).contains(&ch.history),
+            "characterize.history",
+            ch.history,
+            "must be between 1 and 16",
+        )?;
+        check(
+            (3..=MAX_NEIGHBOURS).contains(&ch.pca_neighbours),
+            "characterize.pca_neighbours",
+            ch.pca_neighbours,
+            "must be between 3 and 1024",
+        )?;
+        check(
+            (1..=MAX_NEIGHBOURS).contains(&ch.min_cluster_size),
+            "characterize.min_cluster_size",
+            ch.min_cluster_size,
+            "must be between 1 and 1024",
+        )?;
+        check(
+            ch.min_contour_points >= 1,
+            "characterize.min_contour_points",
+            ch.min_contour_points,
+            "must be at least 1",
+        )?;
+        for (name, v) in [
+            ("characterize.weight_sigma", ch.weight_sigma),
+            ("characterize.bin_width", ch.bin_width),
+            (
+                "characterize.context_radius_factor",
+                ch.context_radius_factor,
+            ),
+            ("characterize.beta", ch.beta),
+            ("characterize.growth_radius_factor", ch.growth_radius_factor),
+        ] {
+            check(
+                v.is_finite() && v > 0.0,
+                name,
+                v,
+                "must be a positive number",
+            )?;
+        }
+        check(
+            ch.flatness_tolerance.is_finite() && ch.flatness_tolerance >= 0.0,
+            "characterize.flatness_tolerance",
+            ch.flatness_tolerance,
+            "must be a number >= 0",
+        )?;
+        check(
+            self.classify.threshold.is_finite(),
+            "classify.threshold",
+            self.classify.threshold,
+            "must be finite",
+        )?;
         if let Some(b) = self.characterize.baseline {
             check(
                 b.iter().all(|c| c.is_finite()),

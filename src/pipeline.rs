@@ -590,7 +590,7 @@ fn finish_file(
                     &job.config,
                     &views,
                     job.timings,
-                    !several,
+                    job.report.as_ref().is_some_and(io::report::pretty_for),
                 ))?;
             }
         }

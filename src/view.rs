@@ -200,6 +200,12 @@ pub enum ViewError {
     },
 }
 
+/// Coordinates beyond this magnitude (metres, or the input's unit) are invalid
+/// returns, dropped and counted like non-finite ones: no scanner measures a
+/// million kilometres, and such values (forged, or `1e38` fill values) would
+/// only make the triangulation slow or overflow its predicates.
+pub const MAX_COORDINATE: f64 = 1e12;
+
 /// Collects points for a [`RangeView`], dropping invalid returns.
 ///
 /// ```
@@ -331,7 +337,7 @@ impl ViewBuilder {
     }
 
     fn is_valid(&self, p: &P3) -> bool {
-        p.iter().all(|c| c.is_finite()) && *p != self.viewpoint
+        p.iter().all(|c| c.abs() <= MAX_COORDINATE) && *p != self.viewpoint
     }
 
     /// Adds a scattered point; returns whether it was kept.

@@ -122,3 +122,53 @@ fn bad_batch_arguments_are_refused_before_anything_runs() {
         );
     }
 }
+
+/// Issue 12 item 7: the report's form follows its extension, never the number
+/// of inputs: a shard holding one input still writes one line to `.jsonl`.
+#[test]
+fn report_form_follows_the_extension_not_the_number_of_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let scans = dir.path().join("scans");
+    std::fs::create_dir(&scans).unwrap();
+    make_batch(&scans, 2);
+    let one = scans.join("scan00.ply");
+    let one = one.to_str().unwrap();
+    let dir_arg = scans.to_str().unwrap();
+    let lines_of = |args: &[&str], report: &str| -> Vec<String> {
+        let path = dir.path().join(report);
+        let mut a = args.to_vec();
+        a.extend(["--report", path.to_str().unwrap(), "--no-timings"]);
+        let o = run_with_stdin(&a, "");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(&path)
+            .unwrap()
+            .lines()
+            .map(str::to_string)
+            .collect()
+    };
+    for ext in ["jsonl", "ndjson", "JSONL"] {
+        let single = lines_of(&["detect", one], &format!("one.{ext}"));
+        assert_eq!(single.len(), 1, "{ext}: {single:?}");
+        serde_json::from_str::<serde_json::Value>(&single[0]).unwrap();
+        let shard = lines_of(
+            &["detect", dir_arg, "--shard", "1/2"],
+            &format!("shard.{ext}"),
+        );
+        assert_eq!(shard.len(), 1, "{ext}");
+        assert_eq!(
+            lines_of(&["detect", dir_arg], &format!("all.{ext}")).len(),
+            2
+        );
+    }
+    // `.json` is pretty-printed, for one input or several
+    for (args, inputs) in [(vec!["detect", one], 1), (vec!["detect", dir_arg], 2)] {
+        let pretty = lines_of(&args, "r.json");
+        assert!(pretty.len() > 20 && pretty[0] == "{", "{:?}", &pretty[..2]);
+        let text = pretty.join("\n");
+        let docs = lacuna::io::report::parse_reports(&text).unwrap();
+        assert_eq!(docs.len(), inputs);
+    }
+    // standard output: JSON Lines
+    let o = run_with_stdin(&["detect", one, "--report", "-", "--no-timings"], "");
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 1);
+}

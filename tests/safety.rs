@@ -243,3 +243,44 @@ fn a_failed_single_input_leaves_no_report_and_no_temporary() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert_eq!(files_in(dir.path()), ["bad.ply"]);
 }
+
+#[test]
+fn numeric_flags_out_of_range_are_refused_in_one_line() {
+    let dir = tempdir();
+    let scan = write(dir.path(), "one.ply", plane_ply(12, 0.02));
+    for (flag, value, names) in [
+        ("--history", "0", "characterize.history"),
+        ("--history", "17", "characterize.history"),
+        ("--history", "4294967296", "characterize.history"),
+        ("--q", "0", "characterize.q"),
+        ("--pca-neighbours", "2", "characterize.pca_neighbours"),
+        ("--bin-width", "0", "characterize.bin_width"),
+        ("--beta", "NaN", "characterize.beta"),
+        (
+            "--context-radius",
+            "-1",
+            "characterize.context_radius_factor",
+        ),
+        (
+            "--growth-radius",
+            "inf",
+            "characterize.growth_radius_factor",
+        ),
+        ("--weight-sigma", "0", "characterize.weight_sigma"),
+        ("--flatness", "-0.1", "characterize.flatness_tolerance"),
+        ("--alpha", "inf", "detect.long_edges.alpha"),
+        ("--max-edge", "0", "detect.long_edges.max_edge"),
+        ("--max-depth", "inf", "read.max_depth"),
+        ("--threshold", "NaN", "classify.threshold"),
+        ("--jobs", "0", "--jobs"),
+        ("--jobs", "100000", "--jobs"),
+    ] {
+        let started = Instant::now();
+        refused(&[s(&scan), flag, value], names);
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "{flag} {value}"
+        );
+    }
+    assert!(temporaries(dir.path()).is_empty());
+}

@@ -79,6 +79,9 @@ pub struct DetectArgs {
     pub params: ParamArgs,
 }
 
+/// Most worker threads per stage (`--jobs`).
+const MAX_JOBS: usize = 256;
+
 /// The inputs expanded and the outputs planned.
 pub fn build_job(a: &DetectArgs) -> Result<Job> {
     let config = a.params.config()?;
@@ -109,7 +112,9 @@ pub fn build_job(a: &DetectArgs) -> Result<Job> {
     let ply = a.output.as_deref().map(dest);
     let png = a.png.as_deref().map(dest);
     let jobs = match a.jobs {
-        Some(0) => bail!("--jobs must be at least 1"),
+        Some(n) if !(1..=MAX_JOBS).contains(&n) => {
+            bail!("--jobs {n}: must be between 1 and {MAX_JOBS}")
+        }
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };

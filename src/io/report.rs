@@ -1,5 +1,8 @@
 //! The JSON report (SPEC "Outputs"): one object per input with `input`,
-//! `params` and `views`; several inputs give JSON Lines, one object per line.
+//! `params` and `views`. The form follows the report file's extension, never the
+//! number of inputs ([`pretty_for`]): a `.json` file gets each object
+//! pretty-printed; anything else (`.jsonl`, `.ndjson`, standard output) gets JSON
+//! Lines, one object per line.
 //! The field list is a contract held by `tests/report_schema.rs`.
 
 use serde::Serialize;
@@ -206,6 +209,26 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
             lengths: o.detection.borders.iter().map(|b| b.length).collect(),
         },
         holes,
+    }
+}
+
+/// Whether a report written to `target` is pretty-printed: only for a file
+/// ending in `.json` (any case); `.jsonl`, `.ndjson`, other names and standard
+/// output get JSON Lines, whatever the number of inputs.
+///
+/// ```
+/// use lacuna::io::atomic::Target;
+/// use lacuna::io::report::pretty_for;
+/// assert!(pretty_for(&Target::parse("run.json")));
+/// assert!(!pretty_for(&Target::parse("run.jsonl")));
+/// assert!(!pretty_for(&Target::parse("-")));
+/// ```
+pub fn pretty_for(target: &crate::io::atomic::Target) -> bool {
+    match target {
+        crate::io::atomic::Target::Stdout => false,
+        crate::io::atomic::Target::Path(p) => p
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json")),
     }
 }
 

@@ -183,14 +183,32 @@ pub fn triangulate(view: &RangeView, params: &Params) -> Result<TriMesh, Triangu
         .iter()
         .enumerate()
         .filter_map(|(i, p)| {
+            // spade refuses non-zero magnitudes under ~1.8e-43: they are zero
+            let snap = |c: f64| {
+                if c.abs() < spade::MIN_ALLOWED_VALUE {
+                    0.0
+                } else {
+                    c
+                }
+            };
             p.map(|[x, y]| Vertex {
-                position: Point2::new(x, y),
+                position: Point2::new(snap(x), snap(y)),
                 index: i as u32,
             })
         })
         .collect();
-    let dt = DelaunayTriangulation::<Vertex>::bulk_load(vertices)
-        .map_err(|e| TriangulateError::Spade(format!("{e:?}")))?;
+    let dt = DelaunayTriangulation::<Vertex>::bulk_load(vertices).map_err(|e| {
+        TriangulateError::Spade(match e {
+            spade::InsertionError::TooLarge => format!(
+                "a point projects beyond {:.0e} in the '{projection:?}' domain (almost in the viewpoint's plane?)",
+                spade::MAX_ALLOWED_VALUE
+            ),
+            spade::InsertionError::TooSmall => {
+                "a projected coordinate is too close to zero to be triangulated".into()
+            }
+            spade::InsertionError::NAN => "a projected coordinate is not a number".into(),
+        })
+    })?;
     let duplicates = projected_count - dt.num_vertices();
     if dt.num_inner_faces() == 0 {
         return Err(TriangulateError::Collinear {
@@ -268,8 +286,13 @@ fn grid_mesh(view: &RangeView, positions: Vec<[f64; 2]>) -> Result<GridOutcome, 
 }
 
 /// Whether the points lie on one line up to rounding: the spread across the
-/// principal axis is below 1e-9 of the spread along it. (spade's exact predicates
-/// would otherwise triangulate the rounding noise of a projected line.)
+/// principal axis is below 1e-7 of the spread along it, i.e. within the rounding
+/// of single-precision coordinates, so a line read from float32 and the same
+/// line in double precision are both refused. The spread across is summed from
+/// each point's own distance to the axis, not from the scatter matrix's
+/// eigenvalues (whose difference would cancel to rounding noise). (spade's exact
+/// predicates would otherwise triangulate the rounding noise of a line into
+/// slivers.)
 fn nearly_collinear(points: impl Iterator<Item = [f64; 2]> + Clone) -> bool {
     let (mut n, mut mx, mut my) = (0.0, 0.0, 0.0);
     for [x, y] in points.clone() {
@@ -279,18 +302,26 @@ fn nearly_collinear(points: impl Iterator<Item = [f64; 2]> + Clone) -> bool {
     }
     let (mx, my) = (mx / n, my / n);
     let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for [x, y] in points {
+    for [x, y] in points.clone() {
         let (dx, dy) = (x - mx, y - my);
         sxx += dx * dx;
         sxy += dx * dy;
         syy += dy * dy;
     }
-    // Eigenvalues of the 2x2 scatter matrix.
-    let half_trace = 0.5 * (sxx + syy);
-    let det = sxx * syy - sxy * sxy;
-    let disc = (half_trace * half_trace - det).max(0.0).sqrt();
-    let (large, small) = (half_trace + disc, (half_trace - disc).max(0.0));
-    large == 0.0 || small <= 1e-18 * large
+    let along = sxx + syy;
+    if along == 0.0 || !along.is_finite() {
+        return along == 0.0;
+    }
+    // The principal axis' direction, then the squared distances to it.
+    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let (sin, cos) = angle.sin_cos();
+    let across: f64 = points
+        .map(|[x, y]| {
+            let d = -(x - mx) * sin + (y - my) * cos;
+            d * d
+        })
+        .sum();
+    across <= 1e-14 * along
 }
 
 fn from_faces(
@@ -399,6 +430,44 @@ impl TriMesh {
 mod tests {
     use super::*;
     use crate::view::{InputKind, ViewBuilder};
+
+    /// 500 points on a slanted line, in double precision and rounded to
+    /// single precision: both are one line, refused alike (the double ones
+    /// used to give 986 slivers, the eigenvalue difference cancelling).
+    #[test]
+    fn collinear_points_are_refused_in_both_precisions() {
+        for single in [false, true] {
+            let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0; 3]);
+            for i in 0..500 {
+                let t = f64::from(i) * 0.013 - 2.0;
+                let p = [0.1 + 0.7 * t, -0.3 + 0.2 * t, 4.0 + 0.5 * t];
+                b.push(if single {
+                    p.map(|c| f64::from(c as f32))
+                } else {
+                    p
+                });
+            }
+            let v = b.finish().unwrap();
+            let err = triangulate(&v, &Params::default()).unwrap_err();
+            assert!(
+                matches!(err, TriangulateError::Collinear { points: 500, .. }),
+                "single {single}: {err:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn coordinates_beyond_the_limit_are_invalid_returns() {
+        let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0; 3]);
+        for i in 0..20 {
+            let f = f64::from(i);
+            b.push([f.sin(), f.cos(), 3.0 + 0.1 * f]);
+            b.push([1e38, f, 1e300]);
+        }
+        let v = b.finish().unwrap();
+        assert_eq!((v.points.len(), v.invalid), (20, 20));
+        triangulate(&v, &Params::default()).unwrap();
+    }
 
     #[test]
     fn duplicates_are_counted_and_collinear_is_an_error() {
