@@ -824,6 +824,25 @@ fn las_and_laz_one_view_or_split_by_source() {
     }
 }
 
+#[test]
+fn las_default_origin_viewpoint_is_assumed() {
+    for compressed in [false, true] {
+        let bytes = las_bytes(compressed);
+        let v = one(&bytes);
+        assert!(!v.viewpoint_known);
+        assert_eq!(v.viewpoint, [0.0; 3]);
+        let params = ReadParams {
+            viewpoint: Some([500_000.0, 4_000_000.0, 3000.0]),
+            split_by: SplitBy::Source,
+            ..ReadParams::default()
+        };
+        for v in read_with(&bytes, &params).unwrap() {
+            assert!(v.viewpoint_known);
+            assert_eq!(v.viewpoint, [500_000.0, 4_000_000.0, 3000.0]);
+        }
+    }
+}
+
 /// A LAS whose header announces 2^32 - 1 points for 7 records.
 fn forged_las_count() -> Vec<u8> {
     let mut b = las_bytes(false);
@@ -843,6 +862,25 @@ fn las_bad_and_truncated_files() {
     let z = las_bytes(true);
     let line = err_line(&z[..z.len() - 30]);
     assert!(line.contains("LAS"), "{line}");
+}
+
+/// Truncated point data is named as docs/INPUTS.md promises: `LAS: point <i> of
+/// <n>: <reason>`, for the LAZ sample cut anywhere in its points and for a LAS
+/// cut inside a record.
+#[test]
+fn truncated_las_and_laz_name_the_point() {
+    let laz = std::fs::read(common::data("autzen_trim.laz")).unwrap();
+    for keep in [3_000, 200_000, laz.len() - 21] {
+        let line = err_line(&laz[..keep]);
+        assert!(line.contains("LAS: point 0 of 110000: "), "{keep}: {line}");
+        assert!(line.contains("(truncated)"), "{keep}: {line}");
+    }
+    let las = las_bytes(false);
+    let line = err_line(&las[..las.len() - 10]);
+    assert!(
+        line.contains("LAS: point ") && line.contains(" of 7"),
+        "{line}"
+    );
 }
 
 /// Binary vertices of mixed scalar types, both endiannesses: the one-pass decoder

@@ -44,10 +44,27 @@ pub(super) fn read(
         message,
     };
     let layout = check_layout(&bytes).map_err(err)?;
-    let mut reader = guarded(|| Reader::new(Cursor::new(bytes))).map_err(err)?;
+    // A LAZ decoder starts from the chunk table at the end of the point data: a
+    // truncated file has lost it, and no point can be decoded.
+    let cut = layout.compressed.then(|| table_past_end(&bytes)).flatten();
+    let mut reader = guarded(|| Reader::new(Cursor::new(bytes))).map_err(|e| match cut {
+        Some((table, size)) => err(format!(
+            "point 0 of {}: the file ends at byte {size}, before the LAZ chunk table at byte {table} (truncated): {e}",
+            layout.points
+        )),
+        None => err(e),
+    })?;
     let total = reader.header().number_of_points();
     let batch_points = batch_points(layout.record_length);
-    let viewpoint = params.viewpoint.unwrap_or([0.0; 3]);
+    // Without --viewpoint the origin is only assumed (it is rarely where an
+    // airborne scanner was): the report says so and distances from it are not used.
+    let new_view = || {
+        let mut b = ViewBuilder::new(InputKind::Las, params.viewpoint.unwrap_or([0.0; 3]));
+        if params.viewpoint.is_none() {
+            b.viewpoint_assumed();
+        }
+        b
+    };
     let mut views: BTreeMap<u16, ViewBuilder> = BTreeMap::new();
     let mut batch = PointDataBuilder::new().for_header(reader.header()).build();
     let mut read = 0u64;
@@ -64,14 +81,11 @@ pub(super) fn read(
                 SplitBy::None => 0,
                 SplitBy::Source => source,
             };
-            views
-                .entry(key)
-                .or_insert_with(|| ViewBuilder::new(InputKind::Las, viewpoint))
-                .push([x, y, z]);
+            views.entry(key).or_insert_with(new_view).push([x, y, z]);
         }
     }
     if views.is_empty() {
-        views.insert(0, ViewBuilder::new(InputKind::Las, viewpoint));
+        views.insert(0, new_view());
     }
     views
         .into_iter()
@@ -89,6 +103,15 @@ pub(super) fn read(
 
 /// Runs a call into the `las`/`laz` crates: their error, or a panic in them
 /// (a file [`check_layout`] did not foresee), becomes a one-line message.
+/// The LAZ chunk table's offset and the file size, when the table lies past the
+/// end of the file.
+fn table_past_end(bytes: &[u8]) -> Option<(u64, u64)> {
+    let at = usize::try_from(u32::from_le_bytes(bytes.get(96..100)?.try_into().ok()?)).ok()?;
+    let table = i64::from_le_bytes(bytes.get(at..at.checked_add(8)?)?.try_into().ok()?);
+    let (table, size) = (u64::try_from(table).ok()?, bytes.len() as u64);
+    (table.saturating_add(8) > size).then_some((table, size))
+}
+
 fn guarded<T>(f: impl FnOnce() -> ::las::Result<T>) -> Result<T, String> {
     match crate::isolate::catch("the LAS/LAZ decoder", f) {
         Ok(Ok(v)) => Ok(v),
