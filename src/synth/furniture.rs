@@ -11,12 +11,12 @@
 //!   the wall beside them;
 //! * glossy black monitors on the tables (and sometimes a glossy black chair):
 //!   material that returns only near normal incidence
-//!   ([`PatchKind::Glossy`](super::scene::PatchKind::Glossy));
+//!   ([`super::scene::PatchKind::Glossy`]);
 //! * a cabinet or pegboard with designed openings near the wall, mugs and
 //!   teapots on the tables (mesh openings), and the benchmark's dark, specular
 //!   and dim patches on visible surfaces.
 //!
-//! The sensor is drawn as in the benchmark ([`super::scene::random_sensor`]:
+//! The sensor is drawn as in the benchmark (`scene::random_sensor`:
 //! projector baseline, range, noise), so `--noise-scale`, `--baseline-scale`,
 //! `--projector` and `--dropouts` apply here too; `--objects` does not.
 
