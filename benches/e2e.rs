@@ -147,6 +147,7 @@ fn child(mode: &str, file: &Path, jobs: usize) {
         inputs: vec![input],
         ply: Some(PlyOutput::File(dir.path().join("out.ply"))),
         png: None,
+        fill: None,
         report: Some(Target::Path(dir.path().join("r.json"))),
         config: Config::default(),
         jobs,

@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::{characterize, classify, detect, io};
+use crate::{characterize, classify, detect, fill, io};
 
 /// All parameters of a run. `Default` gives the shipped values.
 ///
@@ -31,6 +31,8 @@ pub struct Config {
     pub characterize: characterize::Params,
     /// Irregularity and class.
     pub classify: classify::Params,
+    /// Depth-image repair (`--fill`).
+    pub fill: fill::Params,
 }
 
 /// Largest derivative window half-width `characterize.q`.

@@ -40,6 +40,7 @@ pub mod config;
 pub mod cpu_time;
 pub mod detect;
 pub mod eval;
+pub mod fill;
 pub mod geom;
 pub mod holes;
 pub mod io;

@@ -169,6 +169,41 @@ pub struct MeshStats {
     pub median_spacing: f64,
 }
 
+/// How a region of a depth image was filled (`--fill`, [`crate::fill`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FillMode {
+    /// From the whole rim: a dropout inside a continuous surface.
+    Membrane,
+    /// From the far layer of the rim: a shadow beside a depth step.
+    FarSide,
+}
+
+/// What `--fill` did to one region.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FilledRegion {
+    /// The hole id (`None`: a region under `min_contour`, `--fill-small`).
+    pub hole: Option<u32>,
+    /// How.
+    pub mode: FillMode,
+    /// Invalid pixels inside the region.
+    pub pixels: usize,
+    /// Pixels the fill gave a depth (fewer when the fitted surface gave none).
+    pub filled: usize,
+}
+
+/// What `--fill` did to a view.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FillOutcome {
+    /// The repaired file.
+    pub file: String,
+    /// Pixels written, in all (a depth no raw sample can hold, e.g. beyond 65.535
+    /// m in millimetres, is not written).
+    pub filled: usize,
+    /// The regions filled: artifact holes in id order, then small regions.
+    pub regions: Vec<FilledRegion>,
+}
+
 /// One processed view.
 #[derive(Debug, Clone)]
 pub struct ViewOutcome {
@@ -182,4 +217,6 @@ pub struct ViewOutcome {
     pub holes: Vec<HoleOutcome>,
     /// Time per stage.
     pub timings: ViewTimings,
+    /// What `--fill` did (`None`: no repair asked for).
+    pub fill: Option<FillOutcome>,
 }

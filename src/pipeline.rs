@@ -54,6 +54,9 @@ pub struct Job {
     pub ply: Option<PlyOutput>,
     /// Overlay PNG destination, named like the PLY files (none: no PNG).
     pub png: Option<PlyOutput>,
+    /// Repaired depth images (`--fill`): a file, or a folder where each input's
+    /// repair takes the input's file name (none: no repair).
+    pub fill: Option<PlyOutput>,
     /// Report destination (none: no report).
     pub report: Option<Target>,
     /// Every parameter.
@@ -251,6 +254,7 @@ impl Job {
         }
         self.check_dest(self.png.as_ref(), &PNG, several)?;
         self.check_dest(self.ply.as_ref(), &PLY, several)?;
+        self.check_fill(several)?;
         crate::plan::check(&self.inputs, &self.planned_outputs())
             .map_err(|e| RunError::Outputs(e.to_string()))
     }
@@ -283,8 +287,42 @@ impl Job {
                     out.push(planned(kind.flag, &t, views));
                 }
             }
+            if let Some(p) = self.fill_target(file) {
+                out.push(planned("--fill", &Target::Path(p), false));
+            }
         }
         out
+    }
+
+    /// `--fill`: a file for one input, else a folder, never standard input
+    /// (overlaps with inputs and other outputs: [`crate::plan::check`]).
+    fn check_fill(&self, several: bool) -> Result<(), RunError> {
+        let Some(dest) = &self.fill else {
+            return Ok(());
+        };
+        if let PlyOutput::File(p) = dest
+            && several
+        {
+            return Err(RunError::Outputs(format!(
+                "{}: several inputs need --fill to name a folder",
+                p.display()
+            )));
+        }
+        if matches!(dest, PlyOutput::Dir(_)) && self.inputs.contains(&Input::Stdin) {
+            return Err(RunError::Outputs(
+                "--fill DIR names each file like its input; standard input has no name".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Where the repaired depth image of input `file` goes.
+    fn fill_target(&self, file: usize) -> Option<PathBuf> {
+        match (&self.fill, &self.inputs[file]) {
+            (Some(PlyOutput::File(p)), _) => Some(p.clone()),
+            (Some(PlyOutput::Dir(d)), Input::Path(p)) => p.file_name().map(|n| d.join(n)),
+            _ => None,
+        }
     }
 
     /// Checks one file destination against the inputs.
@@ -525,12 +563,13 @@ fn finish_file(
                     })
                     .collect()),
             };
-            outcome.and_then(|views| {
+            outcome.and_then(|mut views| {
                 // Write every PLY and PNG first (to temporary files beside their targets),
                 // and make them visible only when all succeeded, so that a failure leaves no
                 // file behind.
                 let mut staged = Vec::new();
-                for o in &views {
+                let mut fills = Vec::new();
+                for (k, o) in views.iter().enumerate() {
                     let target = |dest: Option<&PlyOutput>, kind: &OutputKind| {
                         job.output_target(dest, kind, file, o.view.name.as_deref(), views.len())
                             .map_err(|e| format!("{input}: {e}"))
@@ -559,6 +598,15 @@ fn finish_file(
                         let mut fill = |w: &mut dyn std::io::Write| w.write_all(&png);
                         staged.push(stage(&t, &mut fill).map_err(|e| e.to_string())?);
                     }
+                    if let Some((s, fill)) =
+                        stage_fill(job, file, o).map_err(|e| format!("{input}: {e}"))?
+                    {
+                        staged.push(s);
+                        fills.push((k, fill));
+                    }
+                }
+                for (k, fill) in fills {
+                    views[k].fill = Some(fill);
                 }
                 for s in staged {
                     s.commit().map_err(|e| e.to_string())?;
@@ -603,6 +651,36 @@ fn finish_file(
         }
     }
     Ok(())
+}
+
+/// Repairs input `file`'s depth image (`--fill`) into a staged file.
+fn stage_fill(
+    job: &Job,
+    file: usize,
+    o: &ViewOutcome,
+) -> Result<Option<(io::atomic::Staged, crate::outcome::FillOutcome)>, String> {
+    let Some(path) = job.fill_target(file) else {
+        return Ok(None);
+    };
+    let (Some(source), Some(fill)) = (&o.view.depth, crate::fill::fill_view(o, &job.config.fill))
+    else {
+        return Err(
+            "--fill repairs depth images (PNG, PGM, TIFF, .npy, EXR), not point clouds or meshes"
+                .into(),
+        );
+    };
+    let (samples, written) = source.repaired(&fill.values);
+    let bytes = source
+        .encode(samples)
+        .map_err(|e| format!("cannot write the repaired depth image: {e}"))?;
+    let mut write = |w: &mut dyn std::io::Write| w.write_all(&bytes);
+    let staged = stage(&Target::Path(path.clone()), &mut write).map_err(|e| e.to_string())?;
+    let outcome = crate::outcome::FillOutcome {
+        file: path.display().to_string(),
+        filled: written,
+        regions: fill.regions,
+    };
+    Ok(Some((staged, outcome)))
 }
 
 fn reader(inputs: Vec<Input>, config: Config, tx: Sender<ToDetect>) {
@@ -758,7 +836,7 @@ fn characterizer(
 /// returned.
 pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunError> {
     job.check_outputs()?;
-    for dest in [&job.ply, &job.png] {
+    for dest in [&job.ply, &job.png, &job.fill] {
         if let Some(PlyOutput::Dir(d)) = dest {
             std::fs::create_dir_all(d).map_err(|source| io::atomic::WriteError {
                 path: d.display().to_string(),

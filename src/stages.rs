@@ -321,6 +321,7 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         detection,
         holes,
         timings,
+        fill: None,
     }
 }
 

@@ -21,6 +21,7 @@ pub fn timed_batch(
         inputs: inputs.into_iter().map(Input::Path).collect(),
         ply,
         png: None,
+        fill: None,
         report: Some(Target::Path(report)),
         config,
         jobs,

@@ -51,6 +51,14 @@ pub struct DetectArgs {
     #[arg(long, value_name = "FILE|DIR")]
     pub png: Option<String>,
 
+    /// Repaired depth images: each depth-image input written again in its own
+    /// format, scale and invalid value, with its artifact holes filled and every
+    /// other pixel as read; a file (a single input) or a folder (one file per
+    /// input, under the input's file name; never the input's own folder)
+    /// [default: no repair].
+    #[arg(long, value_name = "FILE|DIR")]
+    pub fill: Option<String>,
+
     /// Worker threads per parallel stage [default: the number of cores].
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
@@ -111,6 +119,10 @@ pub fn build_job(a: &DetectArgs) -> Result<Job> {
     };
     let ply = a.output.as_deref().map(dest);
     let png = a.png.as_deref().map(dest);
+    if a.fill.as_deref() == Some("-") {
+        bail!("--fill writes a file or a folder, not standard output");
+    }
+    let fill = a.fill.as_deref().map(dest);
     let jobs = match a.jobs {
         Some(n) if !(1..=MAX_JOBS).contains(&n) => {
             bail!("--jobs {n}: must be between 1 and {MAX_JOBS}")
@@ -122,6 +134,7 @@ pub fn build_job(a: &DetectArgs) -> Result<Job> {
         inputs,
         ply,
         png,
+        fill,
         report: a.report.as_deref().map(Target::parse),
         config,
         jobs,

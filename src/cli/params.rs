@@ -14,7 +14,7 @@ use clap::Args;
 use lacuna::config::Config;
 use lacuna::holes::Outer;
 use lacuna::io::{DepthKind, SplitBy};
-use lacuna::{characterize, classify, detect, io};
+use lacuna::{characterize, classify, detect, fill, io};
 
 use super::{
     dflt, dflt_opt, number_or_off, parse_choice, parse_flag, parse_numbers, parse_viewpoint,
@@ -281,6 +281,18 @@ stage_args! {
     }
 }
 
+stage_args! {
+    /// Depth-image repair: [`fill::Params`].
+    #[command(next_help_heading = "Fill")]
+    pub struct FillArgs => fill::Params {
+        /// With --fill: also fill the regions whose contour has fewer than
+        /// --min-contour points (they are not holes, so neither artifacts nor
+        /// openings) [default: false: left invalid].
+        #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "true|false")]
+        fill_small: Option<bool> => |p, v| p.fill_small = v,
+    }
+}
+
 /// Every parameter of a run: `--config FILE`, then each stage's flags over it.
 #[derive(Args, Debug, Clone)]
 pub struct ParamArgs {
@@ -300,6 +312,9 @@ pub struct ParamArgs {
     /// Classification.
     #[command(flatten)]
     pub classify: ClassifyArgs,
+    /// Depth-image repair.
+    #[command(flatten)]
+    pub fill: FillArgs,
 }
 
 impl ParamArgs {
@@ -316,6 +331,7 @@ impl ParamArgs {
         self.characterize.apply(&mut c.characterize)?;
         self.classify.apply(&mut c.classify)?;
         c.classify.load_model()?;
+        self.fill.apply(&mut c.fill)?;
         c.validate()?;
         Ok(c)
     }

@@ -333,6 +333,100 @@ impl DepthDecoding {
     }
 }
 
+impl DepthDecoding {
+    /// The raw value that decodes to `metres` (the inverse of
+    /// [`DepthDecoding::metres`]), for integer (`true`, rounded to the nearest
+    /// 16-bit value) or float samples; `None` when no valid raw value decodes to
+    /// it (an integer out of range, or one of the invalid values).
+    ///
+    /// ```
+    /// use lacuna::io::ReadParams;
+    /// use lacuna::io::depth::{DepthDecoding, Sensor};
+    /// let tum = DepthDecoding::new(&ReadParams { sensor: Some(Sensor::Tum), ..ReadParams::default() }, true);
+    /// assert_eq!(tum.raw(1.4641, true), Some(7320.0));
+    /// let sun = DepthDecoding::new(&ReadParams { sensor: Some(Sensor::Sun), ..ReadParams::default() }, true);
+    /// assert_eq!(sun.raw(1.5, true), Some(f64::from(1500u16.rotate_left(3))));
+    /// assert_eq!(DepthDecoding::new(&ReadParams::default(), true).raw(70.0, true), None);
+    /// ```
+    pub fn raw(&self, metres: f64, integer: bool) -> Option<f64> {
+        if !(metres.is_finite() && metres > 0.0) {
+            return None;
+        }
+        let value = match self.sensor {
+            Some(Sensor::NyuRaw) => 1092.5 - 351.3 / metres,
+            _ => metres * self.scale,
+        };
+        let raw = if integer {
+            let r = value.round();
+            if !(1.0..=65535.0).contains(&r) {
+                return None;
+            }
+            match self.sensor {
+                Some(Sensor::Sun) => f64::from((r as u16).rotate_left(3)),
+                _ => r,
+            }
+        } else {
+            value
+        };
+        self.metres(raw).is_some().then_some(raw)
+    }
+}
+
+impl DepthSource {
+    /// The raw samples with `values` (`(pixel index, metres)`) written in, and
+    /// how many were written; every
+    /// other sample is the one read, bit for bit. A value no raw sample can hold
+    /// (out of range, above a PGM's maxval, an invalid value) is left out: the
+    /// pixel stays as read.
+    pub fn repaired(&self, values: &[(u32, f64)]) -> (Samples, usize) {
+        let integer = self.image.samples.is_integer();
+        let top = match self.layout {
+            Layout::Pgm { maxval, .. } => f64::from(maxval),
+            _ => f64::INFINITY,
+        };
+        let mut out = self.image.samples.clone();
+        let mut written = 0;
+        for &(i, m) in values {
+            let i = i as usize;
+            let raw = self.decoding.raw(m, integer);
+            let Some(raw) = raw.filter(|r| i < out.len() && *r <= top) else {
+                continue;
+            };
+            match &mut out {
+                Samples::U16(s) => s[i] = raw as u16,
+                Samples::F32(s) => s[i] = raw as f32,
+                Samples::F64(s) => s[i] = raw,
+            }
+            written += 1;
+        }
+        (out, written)
+    }
+
+    /// Encodes `samples` (of this image's size and sample type) in the input's
+    /// own format and layout: 16-bit PNG, PGM (byte order and plain/raw as read,
+    /// the same maxval), TIFF (same sample type), `.npy` (same dtype and order).
+    pub fn encode(&self, samples: Samples) -> Result<Vec<u8>, String> {
+        let image = DepthImage {
+            width: self.image.width,
+            height: self.image.height,
+            samples,
+        };
+        if image.samples.len() != self.image.samples.len()
+            || image.samples.type_name() != self.image.samples.type_name()
+        {
+            return Err("the repaired samples do not match the image read".into());
+        }
+        match (&self.layout, &image.samples) {
+            (Layout::Png, Samples::U16(s)) => super::png::encode_u16(image.width, image.height, s),
+            (Layout::Pgm { .. }, _) => super::pgm::encode(&image, &self.layout),
+            (Layout::Tiff, _) => super::tiff::encode(&image),
+            (Layout::Npy { .. }, _) => super::npy::encode(&image, &self.layout),
+            (Layout::Exr { .. }, _) => Err("writing EXR depth maps is not supported yet".into()),
+            (Layout::Png, _) => Err("a PNG depth image holds 16-bit samples".into()),
+        }
+    }
+}
+
 /// The intrinsics of a `width x height` view: each of `fx fy cx cy` from the
 /// parameters when given, else from the intrinsics file, else from `hfov`
 /// ([`Intrinsics::from_hfov`]).

@@ -124,6 +124,9 @@ pub struct ViewReport {
     pub borders: BordersReport,
     /// The holes.
     pub holes: Vec<HoleReport>,
+    /// What `--fill` did: the repaired file, the pixels filled, each region
+    /// filled with its mode (null without `--fill`).
+    pub fill: Option<crate::outcome::FillOutcome>,
 }
 
 /// The report of one input.
@@ -209,6 +212,7 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
             lengths: o.detection.borders.iter().map(|b| b.length).collect(),
         },
         holes,
+        fill: o.fill.clone(),
     }
 }
 

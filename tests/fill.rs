@@ -1,0 +1,479 @@
+//! `--fill`: repaired depth images through the binary. Pixels outside the
+//! filled holes keep their raw value (checked sample by sample against the
+//! input), openings and border regions stay invalid, shadows take the far
+//! side's surface, dropouts the surface around them; every format is written
+//! back in its own layout; a failed input leaves no file and an input is never
+//! overwritten.
+
+mod common;
+
+use std::path::Path;
+
+use common::{data, run, run_ok, s, stderr, tempdir, write};
+use lacuna::io::depth::{DepthImage, Samples};
+use serde_json::Value;
+
+fn frame() -> String {
+    data("7scenes/frame-000150.depth.png")
+}
+
+fn intrinsics() -> String {
+    data("7scenes/camera-intrinsics.txt")
+}
+
+fn u16s(img: &DepthImage) -> &[u16] {
+    match &img.samples {
+        Samples::U16(s) => s,
+        other => panic!("not 16-bit: {other:?}"),
+    }
+}
+
+fn png(path: &Path) -> DepthImage {
+    lacuna::io::png::decode("t", &std::fs::read(path).unwrap()).unwrap()
+}
+
+/// Runs detect with `--fill out` and a report; returns the repaired image and
+/// the report.
+fn fill(input: &str, out: &Path, extra: &[&str]) -> (Vec<u8>, Value) {
+    let mut args = vec!["detect", "--no-timings", input, "--fill", s(out)];
+    args.extend(extra);
+    args.extend(["--report", "-"]);
+    let o = run_ok(&args);
+    let report = serde_json::from_slice(&o.stdout).unwrap();
+    (std::fs::read(out).unwrap(), report)
+}
+
+/// Whether pixel `(u, v)` lies inside the closed polygon (even-odd rule).
+fn inside(poly: &[[f64; 2]], u: f64, v: f64) -> bool {
+    let mut c = false;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        if (a[1] > v) != (b[1] > v) && u < a[0] + (v - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
+            c = !c;
+        }
+    }
+    c
+}
+
+/// The holes of the report's only view: (class, contour pixels).
+fn holes(report: &Value) -> Vec<(String, Vec<[f64; 2]>)> {
+    report["views"][0]["holes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| {
+            let px = h["contour_pixels"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+                .collect();
+            (h["class"].as_str().unwrap().to_string(), px)
+        })
+        .collect()
+}
+
+/// Invalid pixels 4-connected to the image border.
+fn border_region(valid: &[bool], w: usize, h: usize) -> Vec<bool> {
+    let mut seen = vec![false; w * h];
+    let mut stack: Vec<usize> = (0..w * h)
+        .filter(|&i| {
+            let (u, v) = (i % w, i / w);
+            (u == 0 || v == 0 || u == w - 1 || v == h - 1) && !valid[i]
+        })
+        .collect();
+    while let Some(i) = stack.pop() {
+        if seen[i] || valid[i] {
+            continue;
+        }
+        seen[i] = true;
+        let (u, v) = (i % w, i / w);
+        if u > 0 {
+            stack.push(i - 1);
+        }
+        if u + 1 < w {
+            stack.push(i + 1);
+        }
+        if v > 0 {
+            stack.push(i - w);
+        }
+        if v + 1 < h {
+            stack.push(i + w);
+        }
+    }
+    seen
+}
+
+#[test]
+fn a_real_kinect_frame_is_filled_only_inside_its_artifact_holes() {
+    let dir = tempdir();
+    let out = dir.path().join("filled.png");
+    let (_, report) = fill(
+        &frame(),
+        &out,
+        &["--intrinsics", &intrinsics(), "--sensor", "7scenes"],
+    );
+    let before = png(Path::new(&frame()));
+    let after = png(&out);
+    assert_eq!((after.width, after.height), (before.width, before.height));
+    let (w, h) = (before.width as usize, before.height as usize);
+    let (a, b) = (u16s(&before), u16s(&after));
+    let valid: Vec<bool> = a.iter().map(|&x| x != 0 && x != 65535).collect();
+    let holes = holes(&report);
+    let strictly = |class: &str| -> Vec<bool> {
+        (0..w * h)
+            .map(|i| {
+                let (u, v) = ((i % w) as f64, (i / w) as f64);
+                holes
+                    .iter()
+                    .filter(|(c, _)| c == class)
+                    .any(|(_, p)| inside(p, u, v))
+            })
+            .collect()
+    };
+    let artifact = strictly("artifact");
+    let opening = strictly("opening");
+    // Invalid pixels reached from the image border without entering a hole's
+    // polygon: the border regions.
+    let unclassified = strictly("unclassified");
+    let any_hole: Vec<bool> = (0..w * h)
+        .map(|i| artifact[i] || opening[i] || unclassified[i])
+        .collect();
+    let open: Vec<bool> = (0..w * h).map(|i| valid[i] || any_hole[i]).collect();
+    let border = border_region(&open, w, h);
+    // Within GROW (3) pixels of an artifact's inside: what the fill may reach
+    // under the kept triangles along a contour.
+    let near_artifact = |i: usize| {
+        let (u, v) = ((i % w) as i64, (i / w) as i64);
+        (-3i64..=3).any(|dv| {
+            (-3i64..=3).any(|du| {
+                let (x, y) = (u + du, v + dv);
+                x >= 0
+                    && y >= 0
+                    && x < w as i64
+                    && y < h as i64
+                    && artifact[y as usize * w + x as usize]
+            })
+        })
+    };
+    let mut changed = 0;
+    for i in 0..w * h {
+        if a[i] == b[i] {
+            continue;
+        }
+        changed += 1;
+        assert!(!valid[i], "pixel {i}: a measured pixel changed");
+        assert!(!border[i], "pixel {i}: a border region was filled");
+        assert!(!opening[i], "pixel {i}: an opening was filled");
+        assert!(near_artifact(i), "pixel {i}: filled away from artifacts");
+        assert!(b[i] != 0 && b[i] != 65535, "pixel {i}: filled with invalid");
+    }
+    // Most invalid pixels inside artifacts are filled.
+    let inside_artifacts = (0..w * h).filter(|&i| artifact[i] && !valid[i]).count();
+    let artifacts = holes.iter().filter(|(c, _)| c == "artifact").count();
+    assert!(
+        artifacts > 0 && changed > 500,
+        "{artifacts} artifacts, {changed} filled"
+    );
+    assert!(
+        changed >= inside_artifacts * 9 / 10,
+        "{changed} of {inside_artifacts}"
+    );
+    // The filled depths lie within the frame's range of measured depths.
+    let (lo, hi) = a
+        .iter()
+        .filter(|&&x| x != 0 && x != 65535)
+        .fold((u16::MAX, 0), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    for i in (0..w * h).filter(|&i| a[i] != b[i]) {
+        assert!(b[i] >= lo / 2 && b[i] <= hi.saturating_mul(2), "{}", b[i]);
+    }
+}
+
+/// A 160 x 120 frame (millimetres, f = 200): a wall at 3 m tilted in `u`, a
+/// box at 1.5 m on columns 100-139 (rows 20-99), its projector shadow on the wall at
+/// columns 90-99 (rows 30-89), and a dark dropout disk on the wall around
+/// (45, 60).
+fn scene() -> (Vec<u16>, Vec<f64>) {
+    let (w, h) = (160usize, 120usize);
+    let wall = |u: usize| 1.0 / (1.0 / 3.0 + 0.0005 * (u as f64 - 80.0));
+    let mut raw = vec![0u16; w * h];
+    let mut truth = vec![0.0; w * h];
+    for v in 0..h {
+        for u in 0..w {
+            let i = v * w + u;
+            let z = if (100..140).contains(&u) && (20..100).contains(&v) {
+                1.5
+            } else {
+                wall(u)
+            };
+            truth[i] = z;
+            let shadow = (90..100).contains(&u) && (30..90).contains(&v);
+            let dropout = (u as f64 - 45.0).hypot(v as f64 - 60.0) < 12.0;
+            if !(shadow || dropout) {
+                raw[i] = (z * 1000.0).round() as u16;
+            }
+        }
+    }
+    (raw, truth)
+}
+
+fn scene_png(dir: &Path) -> String {
+    let (raw, _) = scene();
+    let bytes = lacuna::io::png::encode_u16(160, 120, &raw).unwrap();
+    s(&write(dir, "scene.png", bytes)).to_string()
+}
+
+const SCENE_K: [&str; 8] = ["--fx", "200", "--fy", "200", "--cx", "80", "--cy", "60"];
+
+#[test]
+fn shadows_take_the_far_wall_and_dropouts_the_surface_around() {
+    let dir = tempdir();
+    let input = scene_png(dir.path());
+    let out = dir.path().join("out.png");
+    // Both holes are artifacts here whatever the model says: the paper profile
+    // with a threshold below every irregularity.
+    let mut args = SCENE_K.to_vec();
+    args.extend(["--profile", "paper", "--threshold", "-1"]);
+    let (_, report) = fill(&input, &out, &args);
+    let (raw, truth) = scene();
+    let after = png(&out);
+    let b = u16s(&after);
+    let classes: Vec<String> = holes(&report).into_iter().map(|h| h.0).collect();
+    assert_eq!(classes, ["artifact", "artifact"], "{report}");
+    let (mut shadow, mut dropout) = (Vec::new(), Vec::new());
+    for i in 0..raw.len() {
+        if raw[i] != 0 {
+            assert_eq!(raw[i], b[i], "pixel {i}");
+            continue;
+        }
+        let err = (f64::from(b[i]) / 1000.0 - truth[i]).abs();
+        if i % 160 >= 90 && i % 160 < 100 {
+            shadow.push(err);
+        } else {
+            dropout.push(err);
+        }
+    }
+    let worst = |e: &[f64]| e.iter().copied().fold(0.0, f64::max);
+    // Rounding to millimetres is the only error on a plane.
+    assert!(
+        !shadow.is_empty() && worst(&shadow) < 0.003,
+        "{}",
+        worst(&shadow)
+    );
+    assert!(
+        !dropout.is_empty() && worst(&dropout) < 0.003,
+        "{}",
+        worst(&dropout)
+    );
+    let mut modes: Vec<&str> = report["views"][0]["fill"]["regions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["mode"].as_str().unwrap())
+        .collect();
+    modes.sort_unstable();
+    assert_eq!(modes, ["far_side", "membrane"], "{report}");
+}
+
+#[test]
+fn openings_and_unclassified_holes_stay_invalid() {
+    let dir = tempdir();
+    let input = scene_png(dir.path());
+    let out = dir.path().join("out.png");
+    // Every hole an opening: a threshold above every irregularity.
+    let mut args = SCENE_K.to_vec();
+    args.extend(["--profile", "paper", "--threshold", "1e9"]);
+    fill(&input, &out, &args);
+    assert_eq!(png(&out), png(Path::new(&input)));
+}
+
+#[test]
+fn every_depth_format_is_written_back_in_its_own_layout() {
+    let dir = tempdir();
+    let (raw, _) = scene();
+    let image = DepthImage {
+        width: 160,
+        height: 120,
+        samples: Samples::U16(raw.clone()),
+    };
+    let floats = DepthImage {
+        width: 160,
+        height: 120,
+        samples: Samples::F32(raw.iter().map(|&r| f32::from(r) / 1000.0).collect()),
+    };
+    use lacuna::io::depth::Layout;
+    let pgm = |little: bool, ascii: bool| Layout::Pgm {
+        maxval: 65535,
+        little_endian: little,
+        detected: false,
+        ascii,
+    };
+    let npy = |descr: &str, fortran: bool| Layout::Npy {
+        descr: descr.into(),
+        fortran_order: fortran,
+    };
+    let inputs: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
+        (
+            "be.pgm",
+            lacuna::io::pgm::encode(&image, &pgm(false, false)).unwrap(),
+            vec!["--byte-order", "big"],
+        ),
+        (
+            "le.pgm",
+            lacuna::io::pgm::encode(&image, &pgm(true, false)).unwrap(),
+            vec!["--byte-order", "little"],
+        ),
+        (
+            "plain.pgm",
+            lacuna::io::pgm::encode(&image, &pgm(false, true)).unwrap(),
+            vec![],
+        ),
+        ("d16.tif", lacuna::io::tiff::encode(&image).unwrap(), vec![]),
+        (
+            "f32.tif",
+            lacuna::io::tiff::encode(&floats).unwrap(),
+            vec![],
+        ),
+        (
+            "u2.npy",
+            lacuna::io::npy::encode(&image, &npy("<u2", false)).unwrap(),
+            vec![],
+        ),
+        (
+            "f4.npy",
+            lacuna::io::npy::encode(&floats, &npy(">f4", true)).unwrap(),
+            vec![],
+        ),
+    ];
+    let reference = dir.path().join("ref.png");
+    let mut args = SCENE_K.to_vec();
+    args.extend(["--profile", "paper", "--threshold", "-1"]);
+    let (_, _) = fill(&scene_png(dir.path()), &reference, &args);
+    let expected = png(&reference);
+    let outdir = dir.path().join("out");
+    for (name, bytes, extra) in inputs {
+        let input = write(dir.path(), name, &bytes);
+        let mut a = args.clone();
+        a.extend(extra.iter().copied());
+        let out = outdir.join(name);
+        std::fs::create_dir_all(&outdir).unwrap();
+        let (written, report) = fill(s(&input), &out, &a);
+        let layout = &report["views"][0]["depth_image"];
+        // Read back with the same flags: the same layout, the same samples
+        // outside the holes, the PNG's fill inside.
+        let mut args = vec!["detect", "--no-timings", s(&out), "--report", "-"];
+        args.extend(extra.iter().copied());
+        let again: Value = serde_json::from_slice(&run_ok(&args).stdout).unwrap();
+        assert_eq!(&again["views"][0]["depth_image"], layout, "{name}");
+        let back = match name.rsplit('.').next() {
+            Some("pgm") => {
+                lacuna::io::pgm::decode(name, &written, extra.get(1).and_then(|o| o.parse().ok()))
+                    .unwrap()
+                    .0
+            }
+            Some("tif") => lacuna::io::tiff::decode(name, &written).unwrap(),
+            _ => lacuna::io::npy::decode(name, &written).unwrap().0,
+        };
+        for (i, &r) in raw.iter().enumerate() {
+            let got = back.samples.get(i);
+            let want = f64::from(u16s(&expected)[i]);
+            match back.samples {
+                Samples::U16(_) => assert_eq!(got, want, "{name} pixel {i}"),
+                _ if r != 0 => assert_eq!(got as f32, f32::from(r) / 1000.0, "{name} {i}"),
+                _ => assert!(
+                    (got * 1000.0 - want).abs() < 1.0,
+                    "{name} {i}: {got} {want}"
+                ),
+            }
+        }
+    }
+}
+
+#[test]
+fn fill_small_decides_whether_tiny_regions_are_filled() {
+    let dir = tempdir();
+    let (mut raw, _) = scene();
+    // Three 3 x 3 dead blocks on the wall: 16-point contours, regions under
+    // --min-contour 20, so not holes.
+    let blocks = [(20usize, 20usize), (60, 100), (130, 110)];
+    for (u, v) in blocks {
+        for dv in 0..3 {
+            for du in 0..3 {
+                raw[(v + dv) * 160 + u + du] = 0;
+            }
+        }
+    }
+    let input = write(
+        dir.path(),
+        "dead.png",
+        lacuna::io::png::encode_u16(160, 120, &raw).unwrap(),
+    );
+    let mut args = SCENE_K.to_vec();
+    args.extend([
+        "--profile",
+        "paper",
+        "--threshold",
+        "1e9",
+        "--min-contour",
+        "20",
+    ]);
+    let without = dir.path().join("without.png");
+    let (_, report) = fill(s(&input), &without, &args);
+    assert!(
+        report["views"][0]["small_regions"].as_u64().unwrap() >= 3,
+        "{report}"
+    );
+    assert_eq!(png(&without), png(&input));
+    args.push("--fill-small");
+    let with = dir.path().join("with.png");
+    fill(s(&input), &with, &args);
+    let b = png(&with);
+    for (u, v) in blocks {
+        for (du, dv) in [(0, 0), (1, 1), (2, 2)] {
+            let (u, v) = (u + du, v + dv);
+            let z = f64::from(u16s(&b)[v * 160 + u]);
+            let expected = 1000.0 / (1.0 / 3.0 + 0.0005 * (u as f64 - 80.0));
+            assert!((z - expected).abs() <= 2.0, "({u}, {v}): {z} vs {expected}");
+        }
+    }
+    let changed = (0..raw.len()).filter(|&i| raw[i] != u16s(&b)[i]).count();
+    assert_eq!(changed, 27);
+}
+
+#[test]
+fn an_input_is_never_overwritten_and_a_failure_leaves_no_file() {
+    let dir = tempdir();
+    let input = scene_png(dir.path());
+    let before = std::fs::read(&input).unwrap();
+    // The input's own folder, and the input itself.
+    for target in [s(dir.path()), &input] {
+        let o = run(&["detect", &input, "--fill", target]);
+        assert!(!o.status.success());
+        assert!(
+            stderr(&o).contains("would overwrite the input"),
+            "{}",
+            stderr(&o)
+        );
+        assert_eq!(std::fs::read(&input).unwrap(), before);
+    }
+    // A point cloud cannot be repaired: an error, no file.
+    let out = dir.path().join("dragon.ply.fill");
+    let o = run(&[
+        "detect",
+        &data("dragonStandRight_48.ply"),
+        "--fill",
+        s(&out),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("--fill repairs depth images"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    // A batch into a folder: one file per input, named like it.
+    let outdir = dir.path().join("filled");
+    let second = write(dir.path(), "second.png", &before);
+    run_ok(&["detect", &input, s(&second), "--fill", s(&outdir)]);
+    assert_eq!(common::files_in(&outdir), ["scene.png", "second.png"]);
+}
