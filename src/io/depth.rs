@@ -343,7 +343,7 @@ impl DepthDecoding {
     /// use lacuna::io::ReadParams;
     /// use lacuna::io::depth::{DepthDecoding, Sensor};
     /// let tum = DepthDecoding::new(&ReadParams { sensor: Some(Sensor::Tum), ..ReadParams::default() }, true);
-    /// assert_eq!(tum.raw(1.4641, true), Some(7320.0));
+    /// assert_eq!(tum.raw(1.464, true), Some(7320.0));
     /// let sun = DepthDecoding::new(&ReadParams { sensor: Some(Sensor::Sun), ..ReadParams::default() }, true);
     /// assert_eq!(sun.raw(1.5, true), Some(f64::from(1500u16.rotate_left(3))));
     /// assert_eq!(DepthDecoding::new(&ReadParams::default(), true).raw(70.0, true), None);
