@@ -328,3 +328,21 @@ fn furniture_scenes_have_slat_openings_thin_legs_people_shadows_and_glossy_dropo
         scene_files(&random_scene(3, 64, 48), "s").unwrap()
     );
 }
+
+#[test]
+fn the_true_depth_is_the_surface_behind_every_artifact() {
+    let scene = random_scene(11, 96, 72);
+    let render = lacuna::synth::sensor::render(&scene);
+    let truth = lacuna::synth::sensor::true_depth(&render, scene.sensor.max_range);
+    let files = scene_files(&scene, "t").unwrap();
+    let mut behind = 0;
+    for (i, (&z, &t)) in render.depth.iter().zip(&truth).enumerate() {
+        if z > 0.0 {
+            // measured: the truth is the same surface, within the sensor's noise
+            assert!((z - t).abs() < 0.05 * t, "pixel {i}: {z} vs {t}");
+        } else if files.truth.image[i] != 0 && t > 0.0 {
+            behind += 1;
+        }
+    }
+    assert!(behind > 0, "no artifact pixel has a surface behind it");
+}

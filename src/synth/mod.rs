@@ -7,8 +7,9 @@
 //!   each pixel measures and why it may not), [`labels`] (the truth: hole regions,
 //!   label image), [`obj`] (the OBJ reader for the shipped meshes).
 //!
-//! [`scene_files`] renders one scene into its four files (EXR depth map, scattered
-//! PLY, labels JSON, label image), [`synth`] writes a seed range into a folder.
+//! [`scene_files`] renders one scene into its five files (EXR depth map, the true
+//! depth EXR, scattered PLY, labels JSON, label image), [`synth`] writes a seed
+//! range into a folder.
 //! The file formats are described in `docs/BENCHMARK.md`.
 
 pub mod fixtures;
@@ -88,6 +89,12 @@ pub struct SceneFiles {
     pub name: String,
     /// `NAME.exr`: planar depth, channel `Z`, 0 = no data.
     pub exr: Vec<u8>,
+    /// `true_depth/NAME.exr` (a subfolder, so that `DIR/*.exr` and folder inputs
+    /// see only the measured depth maps): the true planar depth without acquisition artifacts
+    /// ([`sensor::true_depth`]: the surface behind every shadow and dropout, no
+    /// noise), channel `Z`, 0 where nothing is in range: the fill benchmark's
+    /// ground truth.
+    pub true_exr: Vec<u8>,
     /// `NAME.ply`: the jittered scattered points, binary little endian float x y z.
     pub ply: Vec<u8>,
     /// `NAME.labels.json`: the [`labels::Labels`].
@@ -152,6 +159,15 @@ pub fn scene_files(scene: &scene::Scene, name: &str) -> Result<SceneFiles, Synth
             message,
         }
     })?;
+    let true_exr = encode_exr(
+        render.width,
+        render.height,
+        &sensor::true_depth(&render, scene.sensor.max_range),
+    )
+    .map_err(|message| SynthError::Exr {
+        name: name.to_string(),
+        message,
+    })?;
     let ply = encode_points_ply(
         &render.points,
         &format!("lacuna synth {name}, camera at the origin, OpenCV frame"),
@@ -162,6 +178,7 @@ pub fn scene_files(scene: &scene::Scene, name: &str) -> Result<SceneFiles, Synth
     Ok(SceneFiles {
         name: name.to_string(),
         exr,
+        true_exr,
         ply,
         labels,
         label_image,
@@ -169,7 +186,11 @@ pub fn scene_files(scene: &scene::Scene, name: &str) -> Result<SceneFiles, Synth
     })
 }
 
-/// Writes the four files of a scene into `dir` (atomically, one by one).
+/// The subfolder of a `synth` folder holding the true depth maps.
+pub const TRUE_DEPTH_DIR: &str = "true_depth";
+
+/// Writes the five files of a scene into `dir` (atomically, one by one), the
+/// true depth into `dir/true_depth/`.
 pub fn write_scene(dir: &Path, files: &SceneFiles) -> Result<(), SynthError> {
     let n = &files.name;
     for (suffix, bytes) in [
@@ -180,6 +201,15 @@ pub fn write_scene(dir: &Path, files: &SceneFiles) -> Result<(), SynthError> {
     ] {
         write_atomic(&Target::Path(dir.join(format!("{n}.{suffix}"))), bytes)?;
     }
+    let truth = dir.join(TRUE_DEPTH_DIR);
+    std::fs::create_dir_all(&truth).map_err(|source| SynthError::Folder {
+        path: truth.display().to_string(),
+        source,
+    })?;
+    write_atomic(
+        &Target::Path(truth.join(format!("{n}.exr"))),
+        &files.true_exr,
+    )?;
     Ok(())
 }
 

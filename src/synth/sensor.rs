@@ -177,6 +177,28 @@ pub struct Render {
     pub points: Vec<[f32; 3]>,
 }
 
+/// The true depth of every pixel: the planar depth of the first surface its
+/// centre ray meets within the sensor's range, without noise or quantization,
+/// whether or not the sensor measured it (the surface behind a shadow, a dark or
+/// shiny patch, a grazing surface); 0 where the ray meets nothing in range.
+pub fn true_depth(render: &Render, max_range: f64) -> Vec<f32> {
+    let k = &render.intrinsics;
+    let w = render.width as usize;
+    render
+        .pixels
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let (u, v) = ((i % w) as f64, (i / w) as f64);
+            let d = normalize([(u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0]);
+            match p.hit {
+                Some((_, h)) if h.t <= max_range => (h.t * d[2]) as f32,
+                _ => 0.0,
+            }
+        })
+        .collect()
+}
+
 /// Renders `scene`: pixel centres for the depth map, jittered rays for the points.
 pub fn render(scene: &Scene) -> Render {
     let s = &scene.sensor;
