@@ -260,6 +260,12 @@ pub struct FormatResult {
     pub holes: usize,
     /// Holes matched to no labeled region.
     pub spurious: usize,
+    /// Valid points of the evaluated views.
+    #[serde(default)]
+    pub points: u64,
+    /// Spurious holes per million points.
+    #[serde(default)]
+    pub spurious_per_million: f64,
     /// Holes matched to a region touching the image border.
     pub on_border: usize,
     /// Further holes matched to an already matched region.
@@ -488,6 +494,9 @@ pub struct Matched {
     pub holes: Vec<MatchedHole>,
     /// `(format, scene)` with a report.
     pub reported: std::collections::BTreeSet<(String, String)>,
+    /// Valid points of the reported views, per format (for the false holes per
+    /// million points).
+    pub points: BTreeMap<String, u64>,
 }
 
 /// Matches every hole of `reports` to the labels of `scenes`.
@@ -496,6 +505,7 @@ pub fn match_reports(
     scenes: &BTreeMap<String, LabeledScene>,
 ) -> Matched {
     let mut reported = std::collections::BTreeSet::new();
+    let mut points: BTreeMap<String, u64> = BTreeMap::new();
     let mut out = Vec::new();
     for r in reports {
         let Some(input) = r.get("input").and_then(|i| i.as_str()) else {
@@ -508,6 +518,8 @@ pub fn match_reports(
         reported.insert((format.clone(), stem.clone()));
         let views = r.get("views").and_then(|v| v.as_array());
         for view in views.into_iter().flatten() {
+            *points.entry(format.clone()).or_default() +=
+                view.get("points").and_then(|p| p.as_u64()).unwrap_or(0);
             let name = view
                 .get("name")
                 .and_then(|n| n.as_str())
@@ -569,6 +581,7 @@ pub fn match_reports(
     Matched {
         holes: out,
         reported,
+        points,
     }
 }
 
@@ -826,6 +839,8 @@ fn evaluate_format(
         },
         holes: holes.len(),
         spurious: holes.iter().filter(|h| h.region.is_none()).count(),
+        points: 0,
+        spurious_per_million: 0.0,
         on_border: holes.iter().filter(|h| h.border).count(),
         fragments: holes.iter().filter(|h| h.fragment && !h.border).count(),
         unclassified: labeled.len() - scored.len(),
@@ -868,7 +883,7 @@ pub fn evaluate(
                 .collect();
             let hs: Vec<&MatchedHole> = matched.holes.iter().filter(|h| h.format == f).collect();
             let t = train.map(|_| thresholds.get(f).copied().unwrap_or([None; 3]));
-            evaluate_format(
+            let mut r = evaluate_format(
                 f,
                 &seen,
                 &hs,
@@ -876,7 +891,12 @@ pub fn evaluate(
                 report_threshold,
                 t.as_ref(),
                 min_pixels,
-            )
+            );
+            r.points = matched.points.get(f).copied().unwrap_or(0);
+            if r.points > 0 {
+                r.spurious_per_million = r.spurious as f64 * 1e6 / r.points as f64;
+            }
+            r
         })
         .collect();
     EvalResult {
@@ -965,6 +985,10 @@ pub fn render_table(r: &EvalResult) -> String {
         s += &format!(
             "== {}: {} scenes, {} holes ({} spurious, {} on border regions, {} fragments, {} unclassified)\n",
             f.format, f.scenes, f.holes, f.spurious, f.on_border, f.fragments, f.unclassified
+        );
+        s += &format!(
+            "points: {}; spurious holes per million points {:.2}\n",
+            f.points, f.spurious_per_million
         );
         s += &format!(
             "regions: {} artifact, {} opening ({} smaller ones left out); recall artifact {:.3}, opening {:.3}\n",

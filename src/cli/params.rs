@@ -138,14 +138,15 @@ stage_args! {
         mesher: Option<String> => |p, v|
             p.triangulate.mesher = Some(parse_choice("mesher", &v)?),
 
-        /// Local spacing h(v) is the k-th shortest incident Delaunay edge [default: 2
-        /// for pixel grids, 3 for scattered PLY points (jittered samples), 6 for
-        /// LAS/LAZ (scan lines denser along the track than across)].
+        /// Local spacing h(v) is the k-th shortest incident Delaunay edge, for every
+        /// view [default: 2 for pixel grids and meshes; scattered points (PLY
+        /// points, LAS/LAZ) use the robust anisotropic spacing instead: the median
+        /// Delaunay edge around each point, measured in the edge's own direction].
         #[arg(long)]
         k: Option<usize> => |p, v| p.long_edges.k = Some(v),
 
         #[arg(long,
-              help = dflt("an edge longer than alpha * min(h(a), h(b)) in 2D spans a gap", defaults().detect.long_edges.alpha))]
+              help = dflt("an edge longer than alpha local spacings spans a gap (alpha * min(h(a), h(b)); scattered points: alpha spacings in the edge's direction at both ends)", defaults().detect.long_edges.alpha))]
         alpha: Option<f64> => |p, v| p.long_edges.alpha = v,
 
         #[arg(long, value_name = "FRACTION|off",

@@ -64,11 +64,12 @@ stage_args! {
             _ => Dropouts::Harmonic,
         },
 
-        #[arg(long, value_parser = ["benchmark", "furniture", "mixed"],
-              help = dflt("Scene family: benchmark (plates and shells with designed openings, solids, meshes), furniture (rooms of tables, slatted chairs, thin legs, cables, people, glossy black monitors), mixed (either, half and half by seed)", "benchmark"))]
+        #[arg(long, value_parser = ["benchmark", "furniture", "mixed", "planes"],
+              help = dflt("Scene family: benchmark (plates and shells with designed openings, solids, meshes), furniture (rooms of tables, slatted chairs, thin legs, cables, people, glossy black monitors), mixed (either, half and half by seed), planes (the sampling benchmark: a tilted wall with openings and dark patches, no shadows)", "benchmark"))]
         scenes: Option<String> => |p, v| p.variant.scenes = match v.as_str() {
             "furniture" => SceneFamily::Furniture,
             "mixed" => SceneFamily::Mixed,
+            "planes" => SceneFamily::Planes,
             _ => SceneFamily::Benchmark,
         },
 
@@ -79,6 +80,11 @@ stage_args! {
             "meshes" => ObjectSet::Meshes,
             _ => ObjectSet::All,
         },
+
+        #[arg(long, value_name = "PATTERN",
+              help = dflt("Where the scattered PLY's samples fall: jittered, poisson, blue_noise, lines5-ANGLE, lines10-ANGLE (scan lines 1:5 or 1:10, ANGLE degrees), strips (two overlapping strips, 1:4 density), range (density falling with range, spacing x3)", "one jittered ray per pixel"))]
+        sampling: Option<String> => |p, v| p.sampling = Some(
+            lacuna::synth::sampling::Pattern::parse(&v).map_err(anyhow::Error::msg)?),
     }
 }
 

@@ -1,7 +1,11 @@
 //! The too-long-edge rule (SPEC "Hole detection" step 3).
 //!
 //! An edge `(a, b)` is too long when
-//! * its 2D length exceeds `alpha * min(h(a), h(b))` (a gap in the sampling), or
+//! * it spans a gap in the sampling: for organized views (and any view with an
+//!   explicit `k`), its 2D length exceeds `alpha * min(h(a), h(b))`; for
+//!   scattered points (PLY points, LAS/LAZ), its length in the robust anisotropic
+//!   metric ([`super::spacing::local_metrics`]) exceeds `alpha` at both ends (in
+//!   spacings measured in the edge's own direction), or
 //! * the ranges of its ends differ by more than `depth_jump` of the nearer one (a
 //!   depth discontinuity; for `xy`, an absolute height step `max_step`), or
 //! * its 3D length exceeds `max_edge`, when given.
@@ -10,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::spacing::{length_2d, local_spacing, median};
+use super::spacing::{Metric, length_2d, local_metrics, local_spacing, median};
 use super::{NONE, TriMesh};
 use crate::geom::dist;
 use crate::view::{InputKind, Projection, RangeView};
@@ -19,15 +23,15 @@ use crate::view::{InputKind, Projection, RangeView};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
-    /// Which shortest incident edge defines the local spacing `h(v)`. Default
-    /// (`None`): 2 for pixel grids and meshes; 3 for scattered PLY points, whose
-    /// jittered samples often have one very close neighbour (on the 928k-point
-    /// scattered view of `benches/e2e.rs`, 48 dropouts and one occlusion, alpha 3:
-    /// k = 2 finds 829 holes, k = 3 finds 50); 6 for LAS/LAZ, whose airborne scan
-    /// lines sample far more densely along than across the track (on
-    /// `data/autzen_trim.laz` k = 2 tears the tile into 156 holes, k = 6 leaves 2).
+    /// The local spacing `h(v)` as the k-th shortest incident edge, for every
+    /// view. Default (`None`): k = 2 for organized views (pixel grids) and meshes;
+    /// for scattered points (PLY points, LAS/LAZ) the robust anisotropic metric
+    /// of [`super::spacing::local_metrics`], the same for every scattered format
+    /// (docs/ALGORITHM.md, "Local spacing", has the measurements).
     pub k: Option<usize>,
-    /// An edge longer than `alpha * min(h(a), h(b))` in 2D spans a gap (default 3).
+    /// An edge longer than `alpha * min(h(a), h(b))` in 2D (scattered points:
+    /// longer than `alpha` local spacings in its own direction at both ends)
+    /// spans a gap (default 3).
     pub alpha: f64,
     /// Relative range difference that marks a depth discontinuity (default 0.05,
     /// chosen on the labeled benchmark, docs/BENCHMARK.md: 0.03 tore noisy far
@@ -63,19 +67,33 @@ pub struct Removal {
     pub median_spacing: f64,
 }
 
-/// The default `k` for an input kind (see [`Params::k`]).
-pub fn default_k(kind: InputKind) -> usize {
-    match kind {
-        InputKind::Las => 6,
-        InputKind::PlyPoints => 3,
-        _ => 2,
-    }
+/// The k of the k-th shortest edge rule for organized views and meshes.
+pub const GRID_K: usize = 2;
+
+/// Whether the default spacing of `kind` is the anisotropic metric (scattered
+/// points) rather than the k-th shortest edge (see [`Params::k`]).
+pub fn uses_metric(kind: InputKind) -> bool {
+    matches!(kind, InputKind::PlyPoints | InputKind::Las)
+}
+
+/// How the gap test measures an edge.
+enum Gap {
+    /// `len > alpha * min(h(a), h(b))`.
+    Shortest(Vec<f64>),
+    /// `min(|e|_a, |e|_b) > alpha` in the two ends' metrics.
+    Metric(Vec<Metric>),
 }
 
 /// Applies the rule to every edge of `mesh` (whose points are `view.points`).
 pub fn remove_long_edges(view: &RangeView, mesh: &TriMesh, params: &Params) -> Removal {
-    let h = local_spacing(mesh, params.k.unwrap_or_else(|| default_k(view.kind)));
-    let median_spacing = median(&h);
+    let gap = match params.k {
+        None if uses_metric(view.kind) && !mesh.from_mesh => Gap::Metric(local_metrics(mesh)),
+        k => Gap::Shortest(local_spacing(mesh, k.unwrap_or(GRID_K))),
+    };
+    let median_spacing = match &gap {
+        Gap::Shortest(h) => median(h),
+        Gap::Metric(m) => median(&m.iter().map(Metric::mean_spacing).collect::<Vec<_>>()),
+    };
     if mesh.from_mesh {
         return Removal {
             removed: vec![false; mesh.triangles.len()],
@@ -91,8 +109,15 @@ pub fn remove_long_edges(view: &RangeView, mesh: &TriMesh, params: &Params) -> R
         .map(|&p| super::projection::range_of(p, vp, mesh.projection))
         .collect();
     let too_long = |a: usize, b: usize| -> bool {
-        let len = length_2d(mesh.positions[a], mesh.positions[b]);
-        if len > params.alpha * h[a].min(h[b]) {
+        let (pa, pb) = (mesh.positions[a], mesh.positions[b]);
+        let spans_gap = match &gap {
+            Gap::Shortest(h) => length_2d(pa, pb) > params.alpha * h[a].min(h[b]),
+            Gap::Metric(m) => {
+                let e = [pb[0] - pa[0], pb[1] - pa[1]];
+                m[a].length(e).min(m[b].length(e)) > params.alpha
+            }
+        };
+        if spans_gap {
             return true;
         }
         let jump = (range[a] - range[b]).abs();

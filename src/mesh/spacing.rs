@@ -1,6 +1,17 @@
-//! Local sampling spacing `h(v)` (SPEC "Hole detection" step 2): the k-th shortest
-//! length, in the 2D domain, among the Delaunay edges incident to `v`. It comes
-//! from the triangulation itself in O(edges).
+//! Local sampling spacing (SPEC "Hole detection" step 2), from the triangulation
+//! itself in O(edges):
+//!
+//! * [`local_spacing`]: `h(v)`, the k-th shortest length, in the 2D domain, among
+//!   the Delaunay edges incident to `v` (organized views: pixel grids);
+//! * [`local_metrics`]: for scattered points (PLY points, LAS/LAZ), a robust,
+//!   anisotropic spacing: per vertex a 2D metric tensor fitted to the Delaunay
+//!   edges around it (its own and its neighbours'), the edges that do not fit the
+//!   local sampling (hole-spanning ones) trimmed, and scaled so that the median
+//!   edge there has length 1. An edge is then measured against the spacing in its
+//!   own direction ([`Metric::length`]): along a scan line against the along-line
+//!   spacing, across lines against the line spacing. Close pairs and the few long
+//!   edges around a vertex do not move a median, so random (Poisson) sampling keeps
+//!   a stable spacing where the k-th shortest edge scatters by a factor of two.
 
 use super::{NONE, TriMesh};
 
@@ -51,6 +62,276 @@ pub fn local_spacing(mesh: &TriMesh, k: usize) -> Vec<f64> {
         .collect()
 }
 
+/// A local sampling metric: the symmetric 2x2 matrix `M = [[xx, xy], [xy, yy]]`
+/// whose length `sqrt(e^T M e)` of an edge vector `e` is the edge's length in
+/// local spacings, measured in the edge's own direction. The zero metric (a point
+/// on no edge) measures every edge as 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metric {
+    /// `M[0][0]`.
+    pub xx: f64,
+    /// `M[0][1] = M[1][0]`.
+    pub xy: f64,
+    /// `M[1][1]`.
+    pub yy: f64,
+}
+
+impl Metric {
+    /// The metric of isotropic sampling with spacing `h`.
+    pub fn isotropic(h: f64) -> Metric {
+        let w = 1.0 / (h * h);
+        Metric {
+            xx: w,
+            xy: 0.0,
+            yy: w,
+        }
+    }
+
+    /// `sqrt(e^T M e)`: the length of `e` in local spacings in its direction.
+    pub fn length(&self, e: [f64; 2]) -> f64 {
+        self.length_sq(e).max(0.0).sqrt()
+    }
+
+    fn length_sq(&self, e: [f64; 2]) -> f64 {
+        self.xx * e[0] * e[0] + 2.0 * self.xy * e[0] * e[1] + self.yy * e[1] * e[1]
+    }
+
+    /// The spacing in the direction of `e` (domain units): `|e| / length(e)`.
+    pub fn spacing_along(&self, e: [f64; 2]) -> f64 {
+        let n = (e[0] * e[0] + e[1] * e[1]).sqrt();
+        n / self.length(e)
+    }
+
+    /// The isotropic equivalent spacing (domain units): the geometric mean of the
+    /// spacings along the two principal directions, `det(M)^(-1/4)`; infinite for
+    /// the zero metric.
+    pub fn mean_spacing(&self) -> f64 {
+        let det = self.xx * self.yy - self.xy * self.xy;
+        if det > 0.0 {
+            det.powf(-0.25)
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// The ratio of the largest to the smallest principal spacing (>= 1).
+    pub fn anisotropy(&self) -> f64 {
+        let (lo, hi) = eigen_sym(self.xx, self.xy, self.yy);
+        if lo > 0.0 {
+            (hi / lo).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// Edges longer than `TRIM` times the median of their neighbourhood (in the
+/// current metric) are left out of the fit: they span gaps, or belong to a
+/// differently sampled patch next door.
+const TRIM: f64 = 2.0;
+
+/// The isotropic start keeps the edges up to `START_TRIM` times the upper
+/// quartile of the lengths: on scan lines the short along-line edges can be
+/// the majority around a point, and the start must keep the across-line ones.
+const START_TRIM: f64 = 2.5;
+
+/// Trimmed passes of the fit after the first one from the isotropic start.
+const PASSES: usize = 2;
+
+/// Largest principal spacing ratio the fit may report: beyond it the smaller
+/// spacing is raised (a guard against a neighbourhood that is one line of points).
+const MAX_ANISOTROPY: f64 = 100.0;
+
+/// The robust anisotropic metric of every point of the mesh (see the module
+/// docs). Each point's neighbourhood is its incident Delaunay edges and those of
+/// its Delaunay neighbours. The fit sets the metric to the inverse of the second
+/// moment of the edges it keeps: first those within [`START_TRIM`] upper
+/// quartiles of length, then twice those within [`TRIM`] medians in the current
+/// metric; finally the metric is scaled so that the median edge of the
+/// neighbourhood has length 1. Points on no edge get the zero metric.
+///
+/// ```
+/// use lacuna::view::{InputKind, ViewBuilder};
+/// // Scan lines 5 apart along y, points 1 apart along x.
+/// let mut b = ViewBuilder::new(InputKind::Las, [0.0, 0.0, 0.0]);
+/// for j in 0..8 {
+///     for i in 0..40 {
+///         b.push([i as f64 + 0.5 * (j % 2) as f64, 5.0 * j as f64, 1.0]);
+///     }
+/// }
+/// let m = lacuna::mesh::triangulate(&b.finish().unwrap(), &Default::default()).unwrap();
+/// let metric = lacuna::mesh::spacing::local_metrics(&m)[4 * 40 + 20];
+/// // Along the line, 3 points apart is 3 spacings; across, one line is about 1.
+/// assert!((metric.length([3.0, 0.0]) / metric.length([0.0, 5.0]) - 3.0).abs() < 0.8);
+/// assert!(metric.anisotropy() > 3.0);
+/// ```
+pub fn local_metrics(mesh: &TriMesh) -> Vec<Metric> {
+    let n = mesh.positions.len();
+    let adj = adjacency(mesh);
+    let zero = Metric {
+        xx: 0.0,
+        xy: 0.0,
+        yy: 0.0,
+    };
+    let mut edges: Vec<[f64; 2]> = Vec::new();
+    let mut scratch: Vec<f64> = Vec::new();
+    (0..n)
+        .map(|v| {
+            edges.clear();
+            let p = mesh.positions[v];
+            for &u in adj.of(v) {
+                let q = mesh.positions[u as usize];
+                edges.push([q[0] - p[0], q[1] - p[1]]);
+                for &w in adj.of(u as usize) {
+                    if w as usize != v {
+                        let r = mesh.positions[w as usize];
+                        edges.push([r[0] - q[0], r[1] - q[1]]);
+                    }
+                }
+            }
+            if edges.is_empty() {
+                zero
+            } else {
+                fit_metric(&edges, &mut scratch)
+            }
+        })
+        .collect()
+}
+
+/// The robust metric of one neighbourhood's edge vectors (not empty).
+fn fit_metric(edges: &[[f64; 2]], scratch: &mut Vec<f64>) -> Metric {
+    scratch.clear();
+    scratch.extend(edges.iter().map(|e| e[0] * e[0] + e[1] * e[1]));
+    let q = (3 * scratch.len()) / 4;
+    let (_, &mut upper_sq, _) = scratch.select_nth_unstable_by(q, f64::total_cmp);
+    if upper_sq.is_nan() || upper_sq <= 0.0 {
+        return Metric {
+            xx: 0.0,
+            xy: 0.0,
+            yy: 0.0,
+        };
+    }
+    let mut metric = Metric::isotropic(upper_sq.sqrt());
+    let mut limit = START_TRIM * START_TRIM;
+    for pass in 0..PASSES + 1 {
+        if pass > 0 {
+            scratch.clear();
+            scratch.extend(edges.iter().map(|&e| metric.length_sq(e)));
+            limit = TRIM * TRIM * median_in_place(scratch);
+        }
+        let (mut sxx, mut sxy, mut syy, mut count) = (0.0, 0.0, 0.0, 0usize);
+        for &e in edges {
+            if metric.length_sq(e) <= limit {
+                sxx += e[0] * e[0];
+                sxy += e[0] * e[1];
+                syy += e[1] * e[1];
+                count += 1;
+            }
+        }
+        if count == 0 {
+            break;
+        }
+        let c = count as f64;
+        let Some(next) = inverse_bounded(sxx / c, sxy / c, syy / c) else {
+            break;
+        };
+        metric = next;
+    }
+    scratch.clear();
+    scratch.extend(edges.iter().map(|&e| metric.length_sq(e)));
+    let scale = median_in_place(scratch);
+    if scale > 0.0 && scale.is_finite() {
+        Metric {
+            xx: metric.xx / scale,
+            xy: metric.xy / scale,
+            yy: metric.yy / scale,
+        }
+    } else {
+        metric
+    }
+}
+
+/// The inverse of the second moment `[[a, b], [b, c]]`, its smaller eigenvalue
+/// raised to `1 / MAX_ANISOTROPY^2` of the larger; `None` when it is zero.
+fn inverse_bounded(a: f64, b: f64, c: f64) -> Option<Metric> {
+    let (lo, hi) = eigen_sym(a, b, c);
+    if hi.is_nan() || hi <= 0.0 || !hi.is_finite() {
+        return None;
+    }
+    let floor = hi / (MAX_ANISOTROPY * MAX_ANISOTROPY);
+    let (a, c) = if lo < floor {
+        // Add (floor - lo) * I: same eigenvectors, smaller eigenvalue raised.
+        (a + floor - lo, c + floor - lo)
+    } else {
+        (a, c)
+    };
+    let det = a * c - b * b;
+    (det > 0.0).then(|| Metric {
+        xx: c / det,
+        xy: -b / det,
+        yy: a / det,
+    })
+}
+
+/// Eigenvalues `(smaller, larger)` of the symmetric `[[a, b], [b, c]]`.
+fn eigen_sym(a: f64, b: f64, c: f64) -> (f64, f64) {
+    let mean = 0.5 * (a + c);
+    let r = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    (mean - r, mean + r)
+}
+
+/// The upper median of a non-empty slice (reordered).
+fn median_in_place(v: &mut [f64]) -> f64 {
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
+}
+
+/// Each point's Delaunay neighbours (compressed rows).
+struct Adjacency {
+    start: Vec<u32>,
+    list: Vec<u32>,
+}
+
+impl Adjacency {
+    fn of(&self, v: usize) -> &[u32] {
+        &self.list[self.start[v] as usize..self.start[v + 1] as usize]
+    }
+}
+
+fn adjacency(mesh: &TriMesh) -> Adjacency {
+    let n = mesh.positions.len();
+    let mut degree = vec![0u32; n + 1];
+    let each_edge = |f: &mut dyn FnMut(usize, usize)| {
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            for e in 0..3 {
+                let u = mesh.neighbors[t][e];
+                if u != NONE && (u as usize) < t {
+                    continue;
+                }
+                f(tri[e] as usize, tri[(e + 1) % 3] as usize);
+            }
+        }
+    };
+    each_edge(&mut |a, b| {
+        degree[a] += 1;
+        degree[b] += 1;
+    });
+    let mut start = vec![0u32; n + 1];
+    for v in 0..n {
+        start[v + 1] = start[v] + degree[v];
+    }
+    let mut fill = start.clone();
+    let mut list = vec![0u32; start[n] as usize];
+    each_edge(&mut |a, b| {
+        list[fill[a] as usize] = b as u32;
+        fill[a] += 1;
+        list[fill[b] as usize] = a as u32;
+        fill[b] += 1;
+    });
+    Adjacency { start, list }
+}
+
 /// 2D Euclidean length.
 pub fn length_2d(a: [f64; 2], b: [f64; 2]) -> f64 {
     // Not `hypot`: its overflow care costs several times a square root, and
@@ -94,6 +375,67 @@ mod tests {
             insert_sorted(&mut s, v);
         }
         assert_eq!(s, [1.0, 2.0, 3.0]);
+    }
+
+    fn lattice_mesh(points: &[[f64; 2]]) -> TriMesh {
+        use crate::view::{InputKind, ViewBuilder};
+        let mut b = ViewBuilder::new(InputKind::Las, [0.0, 0.0, 0.0]);
+        for p in points {
+            b.push([p[0], p[1], 1.0]);
+        }
+        crate::mesh::triangulate(&b.finish().unwrap(), &Default::default()).unwrap()
+    }
+
+    #[test]
+    fn metric_of_a_hexagonal_lattice_is_isotropic_at_its_spacing() {
+        let mut pts = Vec::new();
+        for j in 0..20 {
+            for i in 0..20 {
+                let x = i as f64 + 0.5 * (j % 2) as f64;
+                pts.push([2.0 * x, 2.0 * j as f64 * 3f64.sqrt() / 2.0]);
+            }
+        }
+        let m = lattice_mesh(&pts);
+        let metric = local_metrics(&m)[10 * 20 + 10];
+        assert!((metric.mean_spacing() - 2.0).abs() < 1e-9, "{metric:?}");
+        assert!((metric.anisotropy() - 1.0).abs() < 1e-9);
+        assert!((metric.length([0.0, 6.0]) - 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn metric_ignores_hole_spanning_edges() {
+        // A square grid of spacing 1 with a 6 x 6 gap: the rim vertices keep
+        // spacing 1 along the rim and across it.
+        let mut pts = Vec::new();
+        for j in 0..20 {
+            for i in 0..20 {
+                if !((7..13).contains(&i) && (7..13).contains(&j)) {
+                    pts.push([i as f64 + 1e-3 * (j as f64), j as f64]);
+                }
+            }
+        }
+        let m = lattice_mesh(&pts);
+        let metrics = local_metrics(&m);
+        for (v, p) in m.positions.iter().enumerate() {
+            let rim = (6.0..=13.0).contains(&p[0].round()) && (6.0..=13.0).contains(&p[1]);
+            if rim {
+                let s = metrics[v].mean_spacing();
+                assert!((0.8..1.3).contains(&s), "point {p:?}: spacing {s}");
+                assert!(metrics[v].length([6.0, 0.0]) > 4.5);
+            }
+        }
+    }
+
+    #[test]
+    fn anisotropy_is_bounded() {
+        let m = inverse_bounded(1.0, 0.0, 0.0).unwrap();
+        let metric = Metric {
+            xx: m.xx,
+            xy: m.xy,
+            yy: m.yy,
+        };
+        assert!((metric.anisotropy() - MAX_ANISOTROPY).abs() < 0.01);
+        assert!(inverse_bounded(0.0, 0.0, 0.0).is_none());
     }
 
     #[test]

@@ -17,6 +17,7 @@ pub mod furniture;
 pub mod labels;
 pub mod obj;
 pub mod raycast;
+pub mod sampling;
 pub mod scene;
 pub mod sensor;
 
@@ -68,6 +69,9 @@ pub struct SynthParams {
     pub height: u32,
     /// Generator settings (default: the benchmark's scenes).
     pub variant: scene::Variant,
+    /// Where the scattered PLY's samples fall (default `None`: one jittered ray
+    /// per pixel, as in the depth map's scenes); see [`sampling::Pattern`].
+    pub sampling: Option<sampling::Pattern>,
 }
 
 impl Default for SynthParams {
@@ -78,6 +82,7 @@ impl Default for SynthParams {
             width: 256,
             height: 192,
             variant: scene::Variant::default(),
+            sampling: None,
         }
     }
 }
@@ -253,7 +258,16 @@ pub fn synth(
     for seed in p.seed..p.seed.saturating_add(p.count) {
         let s = scene::random_scene_with(seed, p.width, p.height, &p.variant);
         let name = scene_name(seed);
-        let files = scene_files(&s, &name)?;
+        let mut files = scene_files(&s, &name)?;
+        if let Some(pattern) = &p.sampling {
+            files.ply = encode_points_ply(
+                &sampling::render_points(&s, pattern, seed),
+                &format!(
+                    "lacuna synth {name}, {} sampling, camera at the origin, OpenCV frame",
+                    pattern.name()
+                ),
+            );
+        }
         write_scene(dir, &files)?;
         let holes = files.truth.labels.regions.iter().filter(|r| !r.border);
         let (a, o) = holes.fold((0, 0), |(a, o), r| {

@@ -423,6 +423,9 @@ pub enum SceneFamily {
     Furniture,
     /// Either, at random per seed (half and half).
     Mixed,
+    /// The sampling benchmark's walls with openings and dark patches
+    /// ([`super::sampling::planes_scene`]).
+    Planes,
 }
 
 /// Settings of the scene generator beyond the seed and image size; the default
@@ -477,6 +480,7 @@ pub fn random_scene_with(seed: u64, width: u32, height: u32, v: &Variant) -> Sce
         SceneFamily::Benchmark => false,
         SceneFamily::Furniture => true,
         SceneFamily::Mixed => Rng::new(seed ^ 0xFA41_1717).next_f64() < 0.5,
+        SceneFamily::Planes => return super::sampling::planes_scene(seed, width, height),
     };
     if furniture {
         return super::furniture::furniture_scene(seed, width, height, v);

@@ -1,0 +1,202 @@
+//! Detection on irregular and anisotropic sampling (issue 17): random (Poisson)
+//! planes, scan lines at several angles and spacing ratios, overlapping strips of
+//! different density, and the same rule for PLY points and LAS.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use common::{run_ok, s, tempdir, write};
+use lacuna::detect::{Params, ViewDetection, detect_view};
+use lacuna::holes;
+use lacuna::synth::sampling::{Disk, Pattern, plane};
+use lacuna::view::{InputKind, RangeView, ViewBuilder};
+
+const SIDE: f64 = 2.0;
+const DISTANCE: f64 = 3.0;
+const RADIUS: f64 = 0.2;
+
+fn view(kind: InputKind, points: &[[f64; 3]]) -> RangeView {
+    let mut b = ViewBuilder::new(kind, [0.0, 0.0, 0.0]);
+    for &p in points {
+        b.push(p);
+    }
+    b.finish().expect("a valid view")
+}
+
+fn detect(kind: InputKind, points: &[[f64; 3]]) -> ViewDetection {
+    let v = view(kind, points);
+    let found = detect_view(&v, &Params::default()).expect("detection runs");
+    holes::check(&found.mesh, &found.removal.removed, &found.detection).expect("hole invariants");
+    found
+}
+
+fn hole_at(center: [f64; 2]) -> Disk {
+    Disk {
+        center,
+        radius: RADIUS,
+    }
+}
+
+/// One hole, whose 3D contour length is within `tolerance` of the circle's.
+fn assert_one_round_hole(name: &str, found: &ViewDetection, tolerance: f64) {
+    let d = &found.detection;
+    let sizes: Vec<usize> = d.holes.iter().map(|h| h.contour.len()).collect();
+    assert_eq!(
+        d.holes.len(),
+        1,
+        "{name}: holes of {sizes:?} contour points"
+    );
+    let expected = 2.0 * PI * RADIUS;
+    let perimeter = d.holes[0].perimeter;
+    eprintln!(
+        "{name}: contour {} points, length {perimeter:.4} (circle {expected:.4}), {} small regions",
+        sizes[0], d.small_regions
+    );
+    assert!(
+        (perimeter - expected).abs() <= tolerance * expected,
+        "{name}: contour length {perimeter:.4}, circle {expected:.4} +- {tolerance}"
+    );
+}
+
+#[test]
+fn poisson_plane_of_200k_points_with_one_hole_gives_exactly_that_hole() {
+    // The issue's case, as a user runs it: 200,000 uniformly random points on a
+    // 2 m x 2 m plane at 3 m, a hole of radius 0.2 m (the 2nd-shortest-edge rule
+    // reported 83 holes).
+    let points = plane(
+        &Pattern::Poisson,
+        SIDE,
+        DISTANCE,
+        200_000,
+        &[hole_at([0.0, 0.0])],
+        1,
+    );
+    let dir = tempdir();
+    let f32s: Vec<[f32; 3]> = points.iter().map(|p| p.map(|c| c as f32)).collect();
+    let ply = write(
+        dir.path(),
+        "poisson.ply",
+        lacuna::synth::encode_points_ply(&f32s, "poisson plane"),
+    );
+    let report = dir.path().join("report.json");
+    run_ok(&["detect", "--no-timings", s(&ply), "--report", s(&report)]);
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let v = &r["views"][0];
+    let holes = v["holes"].as_array().expect("holes");
+    let sizes: Vec<&serde_json::Value> = holes.iter().map(|h| &h["contour_points"]).collect();
+    assert_eq!(holes.len(), 1, "holes of {sizes:?} contour points");
+    let perimeter = holes[0]["perimeter"].as_f64().unwrap();
+    let expected = 2.0 * PI * RADIUS;
+    assert!(
+        (perimeter - expected).abs() <= 0.1 * expected,
+        "contour length {perimeter:.4}, circle {expected:.4}"
+    );
+    // The reported spacing is the random sampling's: sqrt(area / points) times
+    // the median Delaunay edge of a Poisson process (about 1.0-1.1 of it), in the
+    // perspective domain (1 / distance).
+    let mean = (SIDE * SIDE / 200_000.0).sqrt() / DISTANCE;
+    let spacing = v["spacing"].as_f64().unwrap();
+    assert!(
+        (0.9 * mean..1.3 * mean).contains(&spacing),
+        "spacing {spacing}, sqrt(area / n) {mean}"
+    );
+}
+
+#[test]
+fn poisson_plane_without_hole_has_no_hole() {
+    for seed in [2, 3] {
+        let points = plane(&Pattern::Poisson, SIDE, DISTANCE, 200_000, &[], seed);
+        let found = detect(InputKind::PlyPoints, &points);
+        let sizes: Vec<usize> = found
+            .detection
+            .holes
+            .iter()
+            .map(|h| h.contour.len())
+            .collect();
+        assert!(
+            sizes.is_empty(),
+            "seed {seed}: false holes of {sizes:?} contour points"
+        );
+    }
+}
+
+#[test]
+fn line_scans_with_one_hole_give_that_hole_at_every_angle_and_ratio() {
+    for ratio in [5.0, 10.0] {
+        for angle_deg in [0.0, 30.0, 45.0, 80.0] {
+            let pattern = Pattern::Lines { ratio, angle_deg };
+            let points = plane(
+                &pattern,
+                SIDE,
+                DISTANCE,
+                100_000,
+                &[hole_at([0.1, -0.05])],
+                4,
+            );
+            let found = detect(InputKind::PlyPoints, &points);
+            // The contour follows the scan lines, so it is longer than the circle
+            // by up to a line spacing's zig-zag (b = 0.02 m at 1:10).
+            assert_one_round_hole(&pattern.name(), &found, 0.15);
+        }
+    }
+}
+
+#[test]
+fn two_overlapping_strips_of_different_density_have_no_hole() {
+    for ratio in [4.0, 9.0] {
+        let points = plane(&Pattern::Strips { ratio }, SIDE, DISTANCE, 150_000, &[], 5);
+        let found = detect(InputKind::PlyPoints, &points);
+        let sizes: Vec<usize> = found
+            .detection
+            .holes
+            .iter()
+            .map(|h| h.contour.len())
+            .collect();
+        assert!(
+            sizes.is_empty(),
+            "strips 1:{ratio}: false holes of {sizes:?} contour points"
+        );
+        assert_eq!(found.detection.borders.len(), 1, "one outer border");
+    }
+}
+
+#[test]
+fn a_hole_crossing_the_strip_boundary_is_one_hole() {
+    // The dense strip starts at x = 0.4 side - side / 2 = -0.2 m: the hole's centre.
+    let points = plane(
+        &Pattern::Strips { ratio: 4.0 },
+        SIDE,
+        DISTANCE,
+        150_000,
+        &[hole_at([-0.2, 0.1])],
+        6,
+    );
+    let found = detect(InputKind::PlyPoints, &points);
+    assert_one_round_hole("strips across the hole", &found, 0.15);
+}
+
+#[test]
+fn las_and_ply_points_use_the_same_rule() {
+    // A frontal plane: the perspective domain is the xy domain scaled by 1/3,
+    // and the rule is scale-free, so both formats find the same contour.
+    let points = plane(
+        &Pattern::Poisson,
+        SIDE,
+        DISTANCE,
+        40_000,
+        &[hole_at([0.3, 0.2])],
+        8,
+    );
+    let ply = detect(InputKind::PlyPoints, &points);
+    let las = detect(InputKind::Las, &points);
+    assert_eq!(ply.detection.holes.len(), 1);
+    assert_eq!(las.detection.holes.len(), 1);
+    let sorted = |d: &ViewDetection| {
+        let mut c = d.detection.holes[0].contour.clone();
+        c.sort_unstable();
+        c
+    };
+    assert_eq!(sorted(&ply), sorted(&las));
+    assert_eq!(ply.removal.count, las.removal.count);
+}
