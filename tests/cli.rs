@@ -401,6 +401,9 @@ fn calibrate_chooses_a_threshold_that_detect_then_uses() {
     let a = write(dir.path(), "a.ply", plane_with_gap(0.1));
     let b = write(dir.path(), "b.ply", plane_with_gap(0.06));
     let rep = dir.path().join("r.jsonl");
+    // `--k 3`: on this exact lattice the k-th-shortest-edge rule leaves the two
+    // round gaps contours of different paper scores (the default spacing of
+    // scattered points traces both as smooth circles of score 0).
     let o = run(&[
         "detect",
         a.to_str().unwrap(),
@@ -410,6 +413,8 @@ fn calibrate_chooses_a_threshold_that_detect_then_uses() {
         "--no-timings",
         "--profile",
         "paper",
+        "--k",
+        "3",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&rep).unwrap();
@@ -454,6 +459,8 @@ fn calibrate_chooses_a_threshold_that_detect_then_uses() {
         art.to_str().unwrap(),
         "--config",
         cfg.to_str().unwrap(),
+        "--k",
+        "3",
         "--report",
         "-",
     ]);

@@ -7,7 +7,8 @@
 //!   anisotropic spacing: per vertex a 2D metric tensor fitted to the Delaunay
 //!   edges around it (its own and its neighbours'), the edges that do not fit the
 //!   local sampling (hole-spanning ones) trimmed, and scaled so that the median
-//!   edge there has length 1. An edge is then measured against the spacing in its
+//!   edge there has length 1 (a weak anisotropy, below a spacing ratio of 3, is
+//!   shrunk towards isotropy). An edge is then measured against the spacing in its
 //!   own direction ([`Metric::length`]): along a scan line against the along-line
 //!   spacing, across lines against the line spacing. Close pairs and the few long
 //!   edges around a vertex do not move a median, so random (Poisson) sampling keeps
@@ -147,8 +148,9 @@ const MAX_ANISOTROPY: f64 = 100.0;
 /// its Delaunay neighbours. The fit sets the metric to the inverse of the second
 /// moment of the edges it keeps: first those within [`START_TRIM`] upper
 /// quartiles of length, then twice those within [`TRIM`] medians in the current
-/// metric; finally the metric is scaled so that the median edge of the
-/// neighbourhood has length 1. Points on no edge get the zero metric.
+/// metric; a weak anisotropy is shrunk towards isotropy; finally the metric is
+/// scaled so that the median of the edges within [`TRIM`] medians has length 1.
+/// Points on no edge get the zero metric.
 ///
 /// ```
 /// use lacuna::view::{InputKind, ViewBuilder};
@@ -237,8 +239,12 @@ fn fit_metric(edges: &[[f64; 2]], scratch: &mut Vec<f64>) -> Metric {
         };
         metric = next;
     }
+    let metric = damp_anisotropy(metric);
+    // The scale: the median of the edges that fit (hole-spanning ones left out).
     scratch.clear();
     scratch.extend(edges.iter().map(|&e| metric.length_sq(e)));
+    let limit = TRIM * TRIM * median_in_place(scratch);
+    scratch.retain(|&l| l <= limit);
     let scale = median_in_place(scratch);
     if scale > 0.0 && scale.is_finite() {
         Metric {
@@ -248,6 +254,43 @@ fn fit_metric(edges: &[[f64; 2]], scratch: &mut Vec<f64>) -> Metric {
         }
     } else {
         metric
+    }
+}
+
+/// Principal spacing ratios below this are taken as isotropic sampling.
+const ISOTROPIC_BELOW: f64 = 1.5;
+
+/// Principal spacing ratios above this are kept as fitted; in between, the ratio
+/// is shrunk towards 1 (in log scale, linearly in log ratio).
+const ANISOTROPIC_ABOVE: f64 = 3.0;
+
+/// Shrinks a weak fitted anisotropy towards isotropy, keeping the principal
+/// directions and `det(M)`. Random sampling fits ratios of 1.1-1.4 by chance,
+/// and on an exact lattice the Delaunay diagonals (an arbitrary choice among
+/// cocircular points, often the same in every cell) fit a ratio of sqrt(3): both
+/// are sampling that is isotropic in truth. Scan lines (ratios of 3 and more)
+/// keep theirs.
+fn damp_anisotropy(m: Metric) -> Metric {
+    let (lo, hi) = eigen_sym(m.xx, m.xy, m.yy);
+    if lo.is_nan() || lo <= 0.0 {
+        return m;
+    }
+    let log_ratio = 0.5 * (hi / lo).ln();
+    let (a, b) = (ISOTROPIC_BELOW.ln(), ANISOTROPIC_ABOVE.ln());
+    let kept = log_ratio * ((log_ratio - a) / (b - a)).clamp(0.0, 1.0);
+    let g = (lo * hi).sqrt();
+    let mean = 0.5 * (m.xx + m.yy);
+    let r = 0.5 * (hi - lo);
+    // M = mean I + D (D traceless, eigenvalues +-r) becomes
+    // g cosh(kept) I + g sinh(kept) / r D: eigenvalues g e^(+-kept).
+    let (c, s) = (
+        g * kept.cosh(),
+        if r > 0.0 { g * kept.sinh() / r } else { 0.0 },
+    );
+    Metric {
+        xx: c + s * (m.xx - mean),
+        xy: s * m.xy,
+        yy: c + s * (m.yy - mean),
     }
 }
 
@@ -424,6 +467,28 @@ mod tests {
                 assert!(metrics[v].length([6.0, 0.0]) > 4.5);
             }
         }
+    }
+
+    #[test]
+    fn weak_anisotropy_is_damped_and_strong_kept() {
+        let fitted = |ratio: f64| Metric {
+            xx: 1.0,
+            xy: 0.0,
+            yy: 1.0 / (ratio * ratio),
+        };
+        let iso = damp_anisotropy(fitted(1.4));
+        assert!((iso.anisotropy() - 1.0).abs() < 1e-9);
+        assert!((iso.mean_spacing() - fitted(1.4).mean_spacing()).abs() < 1e-9);
+        let mid = damp_anisotropy(fitted(2.0)).anisotropy();
+        assert!(mid > 1.0 && mid < 2.0, "{mid}");
+        let strong = damp_anisotropy(fitted(5.0));
+        assert!((strong.anisotropy() - 5.0).abs() < 1e-9);
+        assert!((strong.yy - fitted(5.0).yy).abs() < 1e-12);
+        // A rotated lattice-diagonal fit (ratio sqrt 3) comes out nearly isotropic.
+        let c = [[2.0 / 3.0, 1.0 / 3.0], [1.0 / 3.0, 2.0 / 3.0]];
+        let m = inverse_bounded(c[0][0], c[0][1], c[1][1]).unwrap();
+        assert!((m.anisotropy() - 3f64.sqrt()).abs() < 1e-9);
+        assert!(damp_anisotropy(m).anisotropy() < 1.15);
     }
 
     #[test]
