@@ -51,7 +51,8 @@ fn assert_one_round_hole(name: &str, found: &ViewDetection, tolerance: f64) {
     let perimeter = d.holes[0].perimeter;
     eprintln!(
         "{name}: contour {} points, length {perimeter:.4} (circle {expected:.4}), {} small regions",
-        sizes[0], d.small_regions
+        sizes[0],
+        d.small_regions.len()
     );
     assert!(
         (perimeter - expected).abs() <= tolerance * expected,
