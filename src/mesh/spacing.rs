@@ -146,10 +146,10 @@ const MAX_ANISOTROPY: f64 = 100.0;
 /// The robust anisotropic metric of every point of the mesh (see the module
 /// docs). Each point's neighbourhood is its incident Delaunay edges and those of
 /// its Delaunay neighbours. The fit sets the metric to the inverse of the second
-/// moment of the edges it keeps: first those within [`START_TRIM`] upper
-/// quartiles of length, then twice those within [`TRIM`] medians in the current
+/// moment of the edges it keeps: first those within 2.5 upper
+/// quartiles of length, then twice those within 2 medians in the current
 /// metric; a weak anisotropy is shrunk towards isotropy; finally the metric is
-/// scaled so that the median of the edges within [`TRIM`] medians has length 1.
+/// scaled so that the median of the edges within 2 medians has length 1.
 /// Points on no edge get the zero metric.
 ///
 /// ```
