@@ -40,15 +40,7 @@ fn err_line(bytes: &[u8], params: &ReadParams) -> String {
 
 /// A 16-bit grayscale PNG written with the `png` crate (not lacuna's writer).
 fn png16(width: u32, height: u32, samples: &[u16]) -> Vec<u8> {
-    let mut out = Vec::new();
-    let mut enc = png::Encoder::new(&mut out, width, height);
-    enc.set_color(png::ColorType::Grayscale);
-    enc.set_depth(png::BitDepth::Sixteen);
-    let mut w = enc.write_header().unwrap();
-    let bytes: Vec<u8> = samples.iter().flat_map(|s| s.to_be_bytes()).collect();
-    w.write_image_data(&bytes).unwrap();
-    w.finish().unwrap();
-    out
+    common::images::png16(width, height, samples)
 }
 
 const W: u32 = 8;
@@ -367,12 +359,7 @@ fn tiff_bytes<C: tiff::encoder::colortype::ColorType>(data: &[C::Inner]) -> Vec<
 where
     [C::Inner]: tiff::encoder::TiffValue,
 {
-    let mut out = std::io::Cursor::new(Vec::new());
-    tiff::encoder::TiffEncoder::new(&mut out)
-        .unwrap()
-        .write_image::<C>(W, H, data)
-        .unwrap();
-    out.into_inner()
+    common::images::tiff::<C>(W, H, data)
 }
 
 #[test]
@@ -437,20 +424,7 @@ fn tiff_hostile_dimensions_are_refused() {
 
 /// An `.npy` file written by hand (version 1.0 header, padded to 64 bytes).
 fn npy(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
-    let dict = format!(
-        "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape}, }}",
-        if fortran { "True" } else { "False" }
-    );
-    let mut header = dict.into_bytes();
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(b' ');
-    }
-    header.push(b'\n');
-    let mut b = b"\x93NUMPY\x01\x00".to_vec();
-    b.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    b.extend_from_slice(&header);
-    b.extend_from_slice(data);
-    b
+    common::images::npy(descr, fortran, shape, data)
 }
 
 #[test]

@@ -220,3 +220,26 @@ fn batches_of_long_records_stay_small() {
     assert_eq!(lacuna::io::las_batch_points(20), 65_536);
     assert_eq!(lacuna::io::las_batch_points(0), 65_536);
 }
+
+/// Writes the forged files into `tests/regressions/` (run by hand after
+/// changing them: `cargo test --test las_bounds -- --ignored`); the fuzz
+/// harness reads every file there.
+#[test]
+#[ignore]
+fn write_regression_files() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, (name, bytes, _)) in cases().into_iter().enumerate() {
+        let slug: String = name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() {
+                    c.to_ascii_lowercase()
+                } else {
+                    '-'
+                }
+            })
+            .collect();
+        std::fs::write(dir.join(format!("las-{i:02}-{slug}.las")), bytes).unwrap();
+    }
+}

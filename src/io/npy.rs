@@ -28,6 +28,23 @@ pub fn decode(name: &str, bytes: &[u8]) -> Result<(DepthImage, Layout), ReadErro
         format: "NPY",
         message,
     };
+    // npyz allocates the header length the file gives (a u32 from version 2
+    // on) before reading it: check it against the file first.
+    if let Some(&major) = bytes.get(6) {
+        let (at, width) = if major == 1 { (8, 2) } else { (8, 4) };
+        if let Some(field) = bytes.get(at..at + width) {
+            let header_len = field
+                .iter()
+                .rev()
+                .fold(0u64, |v, &b| (v << 8) | u64::from(b));
+            if header_len > bytes.len() as u64 {
+                return Err(err(format!(
+                    "header length of {header_len} exceeds the file ({} bytes)",
+                    bytes.len()
+                )));
+            }
+        }
+    }
     let mut rest: &[u8] = bytes;
     let header = npyz::NpyHeader::from_reader(&mut rest)
         .map_err(|e| err(format!("bad header: {}", one_line(e))))?;

@@ -15,6 +15,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
+pub mod images;
 pub mod lasfile;
 
 /// The `lacuna` binary built for these tests, with standard input closed (a test
