@@ -39,7 +39,7 @@ pub fn decode(name: &str, bytes: &[u8]) -> Result<(DepthImage, Layout), ReadErro
                 .fold(0u64, |v, &b| (v << 8) | u64::from(b));
             if header_len > bytes.len() as u64 {
                 return Err(err(format!(
-                    "header length of {header_len} exceeds the file ({} bytes)",
+                    "bad header: header length of {header_len} exceeds the file ({} bytes)",
                     bytes.len()
                 )));
             }
