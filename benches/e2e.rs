@@ -154,6 +154,7 @@ fn child(mode: &str, file: &Path, jobs: usize) {
         ascii: false,
         scalar_prefix: false,
         explain: false,
+        evidence: None,
         timings: true,
     };
     run(&job, &mut |_| {}).expect("run");

@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::{characterize, classify, detect, fill, io};
+use crate::{characterize, classify, detect, evidence, fill, io};
 
 /// All parameters of a run. `Default` gives the shipped values.
 ///
@@ -33,6 +33,8 @@ pub struct Config {
     pub classify: classify::Params,
     /// Depth-image repair (`--fill`).
     pub fill: fill::Params,
+    /// Cross-view evidence (used with `--poses`).
+    pub evidence: evidence::Params,
 }
 
 /// Largest derivative window half-width `characterize.q`.
@@ -275,6 +277,9 @@ impl Config {
             self.detect.holes.min_contour,
             "must be at least 3",
         )?;
+        if let Err((name, value, why)) = self.evidence.check() {
+            check(false, name, value, why)?;
+        }
         Ok(())
     }
 }

@@ -86,6 +86,60 @@ impl Serialize for FeatureValues {
     }
 }
 
+/// What aligned views say is inside a hole (`docs/ALGORITHM.md`, "Cross-view
+/// evidence").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Other views measured surface on the spanning surface: lost data.
+    Artifact,
+    /// Other views saw through the spanning surface: free space.
+    Opening,
+    /// Not decisive (unobserved, or mixed).
+    None,
+}
+
+impl Verdict {
+    /// The class a decisive verdict gives, `None` for [`Verdict::None`].
+    pub fn class(self) -> Option<Class> {
+        match self {
+            Verdict::Artifact => Some(Class::Artifact),
+            Verdict::Opening => Some(Class::Opening),
+            Verdict::None => None,
+        }
+    }
+}
+
+/// The cross-view evidence of one hole.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evidence {
+    /// The views that gave evidence (file names; the hole's own view when it
+    /// measured some of the region).
+    pub views: Vec<String>,
+    /// Pixels of the hole's region (the hole and what it encloses).
+    pub pixels: usize,
+    /// Share of the region's area where a view measured surface close to the
+    /// spanning surface (and none saw through).
+    pub surface_seen: f64,
+    /// Share where a view's ray crossed the spanning surface and ended clearly
+    /// behind it.
+    pub seen_through: f64,
+    /// The rest.
+    pub unobserved: f64,
+    /// What the shares say.
+    pub verdict: Verdict,
+}
+
+/// Where a hole's class comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClassSource {
+    /// The decisive verdict of cross-view evidence.
+    Evidence,
+    /// The single-view classifier.
+    Model,
+}
+
 /// One hole with its measures and class.
 #[derive(Debug, Clone)]
 pub struct HoleOutcome {
@@ -99,8 +153,12 @@ pub struct HoleOutcome {
     pub shape_index: Option<f64>,
     /// Every named feature (the model's inputs), `docs/ALGORITHM.md` "Physical cues".
     pub features: FeatureValues,
-    /// The decision.
+    /// The decision (its class is the evidence's when that is decisive).
     pub classification: Classification,
+    /// Cross-view evidence (`None`: no poses, or no region).
+    pub evidence: Option<Evidence>,
+    /// Where `classification.class` comes from.
+    pub class_source: ClassSource,
 }
 
 impl HoleOutcome {

@@ -71,6 +71,8 @@ pub struct Job {
     pub timings: bool,
     /// Log each hole's top contributing features after its view's summary line.
     pub explain: bool,
+    /// The inputs' poses, for cross-view evidence (`--poses`; none: no evidence).
+    pub evidence: Option<Arc<crate::evidence::Plan>>,
 }
 
 /// Why a run could not start or finish; per-input failures are counted in
@@ -99,6 +101,35 @@ pub struct RunSummary {
     pub holes: usize,
     /// Holes per class: artifact, opening, unclassified.
     pub by_class: [usize; 3],
+    /// The decisive evidence verdicts, in input order (`--labels-out`).
+    pub verdicts: Vec<VerdictRow>,
+}
+
+/// A decisive evidence verdict: one line of a labels TSV
+/// (`input<TAB>view<TAB>hole<TAB>label`, `crate::calibrate::parse_labels`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct VerdictRow {
+    /// The input, as in the report.
+    pub input: String,
+    /// The view name (`None`: a file's only view).
+    pub view: Option<String>,
+    /// The hole id.
+    pub hole: u32,
+    /// `artifact` or `opening`.
+    pub class: Class,
+}
+
+impl VerdictRow {
+    /// Its labels TSV line, without the newline.
+    pub fn tsv(&self) -> String {
+        format!(
+            "{}\t{}\t{}\t{}",
+            self.input,
+            self.view.as_deref().unwrap_or(""),
+            self.hole,
+            self.class.name()
+        )
+    }
 }
 
 impl RunSummary {
@@ -106,7 +137,7 @@ impl RunSummary {
     /// `3 files (0 failed), 3 views, 4 holes: 2 artifacts, 2 openings, 0 unclassified, 1.2 s`.
     ///
     /// ```
-    /// let s = lacuna::pipeline::RunSummary { files: 1, failed: 0, views: 2, holes: 1, by_class: [0, 1, 0] };
+    /// let s = lacuna::pipeline::RunSummary { files: 1, failed: 0, views: 2, holes: 1, by_class: [0, 1, 0], ..Default::default() };
     /// assert_eq!(s.line(0.04), "1 file (0 failed), 2 views, 1 hole: 0 artifacts, 1 opening, 0 unclassified, 0.0 s");
     /// ```
     pub fn line(&self, seconds: f64) -> String {
@@ -630,6 +661,14 @@ fn finish_file(
                 sink.summary.holes += o.holes.len();
                 for h in &o.holes {
                     sink.summary.by_class[class_index(h.classification.class)] += 1;
+                    if h.class_source == crate::outcome::ClassSource::Evidence {
+                        sink.summary.verdicts.push(VerdictRow {
+                            input: input.clone(),
+                            view: o.view.name.clone(),
+                            hole: h.hole.id,
+                            class: h.classification.class,
+                        });
+                    }
                 }
             }
             if let Some(r) = &mut sink.report {
@@ -734,6 +773,7 @@ fn reader(inputs: Vec<Input>, config: Config, tx: Sender<ToDetect>) {
 fn detector(
     inputs: Arc<Vec<Input>>,
     config: Arc<Config>,
+    evidence: Option<Arc<crate::evidence::Plan>>,
     rx: Receiver<ToDetect>,
     jobs_tx: Sender<ContourJob>,
     out: Sender<ToCollect>,
@@ -765,7 +805,10 @@ fn detector(
                         })
                         .is_ok()
                     }
-                    Ok(d) => {
+                    Ok(mut d) => {
+                        if let Some(plan) = &evidence {
+                            crate::stages::evidence_stage(&mut d, plan, file, &config);
+                        }
                         let detected = Arc::new(d);
                         let holes = detected.detection.holes.len();
                         let mut ok = true;
@@ -865,7 +908,8 @@ pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunE
         for _ in 0..jobs {
             let (inputs, config) = (Arc::clone(&inputs), Arc::clone(&config));
             let (rx, jtx, out) = (view_rx.clone(), contour_tx.clone(), collect_tx.clone());
-            scope.spawn(move || detector(inputs, config, rx, jtx, out, jobs > 1));
+            let evidence = job.evidence.clone();
+            scope.spawn(move || detector(inputs, config, evidence, rx, jtx, out, jobs > 1));
         }
         for _ in 0..jobs {
             let (inputs, config) = (Arc::clone(&inputs), Arc::clone(&config));

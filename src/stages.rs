@@ -11,11 +11,12 @@ use crate::classify::{self, Classification};
 use crate::config::Config;
 use crate::cpu_time::ThreadTime;
 use crate::detect::{ViewDetection, detect_view};
+use crate::evidence::Plan;
 use crate::geom::Boxes;
 use crate::holes::{Detection, Hole};
 use crate::mesh::projection::range_of;
 use crate::mesh::{Mesher, TriangulateError};
-use crate::outcome::{HoleOutcome, MeshStats, ViewOutcome, ViewTimings};
+use crate::outcome::{ClassSource, Evidence, HoleOutcome, MeshStats, ViewOutcome, ViewTimings};
 use crate::view::{P3, Projection, RangeView};
 
 /// A view after detection, shared read-only by the characterization of its
@@ -40,6 +41,8 @@ pub struct DetectedView {
     pub mesh: MeshStats,
     /// CPU seconds spent so far (read, triangulate, detect).
     pub timings: ViewTimings,
+    /// Cross-view evidence per hole (empty: none computed), [`evidence_stage`].
+    pub evidence: Vec<Option<Evidence>>,
 }
 
 /// Stage 2: triangulate and detect; index the kept surface for stage 3. With
@@ -150,6 +153,7 @@ pub fn detect_stage(
         detection,
         surface,
         domain,
+        evidence: Vec::new(),
     })
 }
 
@@ -285,6 +289,20 @@ fn hole_cues(d: &DetectedView, hole: &Hole, contour: &[P3], config: &Config) -> 
     cues::compute(&geometry, domain, &config.characterize)
 }
 
+/// Stage 2b (with poses): the cross-view evidence for every hole of input
+/// `input` of `plan`, into `d.evidence`; its CPU time counts as detection.
+pub fn evidence_stage(d: &mut DetectedView, plan: &Plan, input: usize, config: &Config) {
+    let t0 = ThreadTime::now();
+    d.evidence = plan.evidence(
+        input,
+        &d.view,
+        &d.detection.holes,
+        &config.read,
+        &config.evidence,
+    );
+    d.timings.detect += t0.elapsed();
+}
+
 /// Stage 4: puts a detected view and its characterized holes together.
 /// `results[i]` belongs to hole `i`.
 pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOutcome {
@@ -298,21 +316,40 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         raster: None,
         mesh: s.mesh,
         timings: s.timings,
+        evidence: s.evidence.clone(),
     });
     let mut detection = d.detection;
     let holes_in = std::mem::take(&mut detection.holes);
     let mut timings = d.timings;
     timings.characterize = results.iter().map(|r| r.seconds).sum();
+    let mut evidence = d.evidence;
+    evidence.resize(holes_in.len(), None);
     let holes = holes_in
         .into_iter()
         .zip(results)
-        .map(|(hole, r)| HoleOutcome {
-            hole,
-            torsion_entropy: r.features.torsion_entropy,
-            tangent_entropy: r.features.tangent_entropy,
-            shape_index: r.features.shape_index,
-            features: crate::model::feature_vector(&r.features),
-            classification: r.classification,
+        .zip(evidence)
+        .map(|((hole, r), evidence)| {
+            let mut classification = r.classification;
+            // A decisive verdict decides; the model's score stays as it was.
+            let decided = evidence.as_ref().and_then(|e| e.verdict.class());
+            let class_source = match decided {
+                Some(c) => {
+                    classification.class = c;
+                    classification.reason = None;
+                    ClassSource::Evidence
+                }
+                None => ClassSource::Model,
+            };
+            HoleOutcome {
+                hole,
+                torsion_entropy: r.features.torsion_entropy,
+                tangent_entropy: r.features.tangent_entropy,
+                shape_index: r.features.shape_index,
+                features: crate::model::feature_vector(&r.features),
+                classification,
+                evidence,
+                class_source,
+            }
         })
         .collect();
     ViewOutcome {

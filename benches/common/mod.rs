@@ -28,6 +28,7 @@ pub fn timed_batch(
         ascii: false,
         scalar_prefix: false,
         explain: false,
+        evidence: None,
         timings: true,
     };
     let t0 = Instant::now();

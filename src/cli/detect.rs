@@ -82,6 +82,19 @@ pub struct DetectArgs {
     #[arg(long)]
     pub explain: bool,
 
+    /// Camera-to-world poses of the inputs, for cross-view evidence: a Stanford
+    /// .conf, a TUM trajectory, or a folder of 4x4 matrix files
+    /// (frame-000150.pose.txt for frame-000150.depth.png; the frames' own folder
+    /// when they lie beside them) [default: no evidence].
+    #[arg(long, value_name = "FILE|DIR")]
+    pub poses: Option<PathBuf>,
+
+    /// Write the decisive evidence verdicts as a labels TSV
+    /// (input, view, hole, label), as calibrate, train and eval --labels read
+    /// them; needs --poses [default: no file].
+    #[arg(long, value_name = "FILE")]
+    pub labels_out: Option<PathBuf>,
+
     /// `--config` and every parameter flag (last: their help headings follow).
     #[command(flatten)]
     pub params: ParamArgs,
@@ -107,6 +120,18 @@ pub fn build_job(a: &DetectArgs) -> Result<Job> {
         .transpose()
         .map_err(anyhow::Error::msg)?;
     let inputs: Vec<Input> = lacuna::batch::expand(&a.inputs, &list, shard)?;
+    if a.labels_out.is_some() && a.poses.is_none() {
+        bail!("--labels-out writes evidence verdicts: it needs --poses");
+    }
+    let evidence = match &a.poses {
+        Some(p) => {
+            let source = lacuna::io::poses::PoseSource::load(p)?;
+            Some(std::sync::Arc::new(lacuna::evidence::Plan::new(
+                &inputs, &source,
+            )?))
+        }
+        None => None,
+    };
     let dest = |o: &str| {
         let p = PathBuf::from(o);
         if o == "-" {
@@ -142,6 +167,7 @@ pub fn build_job(a: &DetectArgs) -> Result<Job> {
         scalar_prefix: a.scalar_prefix,
         timings: !a.no_timings,
         explain: a.explain,
+        evidence,
     })
 }
 
@@ -176,6 +202,32 @@ pub fn detect(a: &DetectArgs) -> Result<ExitCode> {
     }
     if total > 1 {
         eprintln!("{}", summary.line(started.elapsed().as_secs_f64()));
+    }
+    if let Some(p) = &a.labels_out {
+        let mut text = format!(
+            "# Decisive cross-view evidence verdicts written by lacuna {} detect --poses {}\n",
+            env!("CARGO_PKG_VERSION"),
+            a.poses
+                .as_ref()
+                .map_or_else(String::new, |p| p.display().to_string())
+        );
+        text.push_str("input\tview\thole\tlabel\n");
+        for r in &summary.verdicts {
+            text.push_str(&r.tsv());
+            text.push('\n');
+        }
+        lacuna::io::atomic::write_atomic(&Target::Path(p.clone()), text.as_bytes())?;
+        let openings = summary
+            .verdicts
+            .iter()
+            .filter(|r| r.class == lacuna::classify::Class::Opening)
+            .count();
+        eprintln!(
+            "wrote {}: {} decisive verdicts ({} artifacts, {openings} openings)",
+            p.display(),
+            summary.verdicts.len(),
+            summary.verdicts.len() - openings
+        );
     }
     Ok(if summary.failed > 0 {
         ExitCode::from(1)

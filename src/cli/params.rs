@@ -14,7 +14,7 @@ use clap::Args;
 use lacuna::config::Config;
 use lacuna::holes::Outer;
 use lacuna::io::{DepthKind, SplitBy};
-use lacuna::{characterize, classify, detect, fill, io};
+use lacuna::{characterize, classify, detect, evidence, fill, io};
 
 use super::{
     dflt, dflt_opt, number_or_off, parse_choice, parse_flag, parse_numbers, parse_viewpoint,
@@ -293,6 +293,38 @@ stage_args! {
     }
 }
 
+stage_args! {
+    /// Cross-view evidence (with `--poses`): [`evidence::Params`].
+    #[command(next_help_heading = "Evidence (with --poses)")]
+    pub struct EvidenceArgs => evidence::Params {
+        /// Neighbour views of each view: auto (every other view up to 12 views,
+        /// else the views 10, 20 and 40 inputs before and after), all, or
+        /// input-order offsets such as 5,15 [default: auto].
+        #[arg(long, value_name = "auto|all|N,...")]
+        neighbours: Option<String> => |p, v| p.neighbours = match v.as_str() {
+            "auto" => evidence::Neighbours::Auto,
+            "all" => evidence::Neighbours::All,
+            list => evidence::Neighbours::Offsets(
+                list.split(',')
+                    .map(|t| parse_flag::<usize>("neighbours", t.trim()))
+                    .collect::<Result<_>>()?,
+            ),
+        },
+
+        #[arg(long, value_name = "N",
+              help = dflt("ICP iterations refining each neighbour's pose (0: dataset poses as they are)", defaults().evidence.icp_iterations))]
+        icp_iterations: Option<usize> => |p, v| p.icp_iterations = v,
+
+        #[arg(long, value_name = "SHARE",
+              help = dflt("opening when other views see through this share of the hole's area", defaults().evidence.opening_through))]
+        opening_through: Option<f64> => |p, v| p.opening_through = v,
+
+        #[arg(long, value_name = "SHARE",
+              help = dflt("artifact when other views measured surface on this share of the hole's area", defaults().evidence.artifact_surface))]
+        artifact_surface: Option<f64> => |p, v| p.artifact_surface = v,
+    }
+}
+
 /// Every parameter of a run: `--config FILE`, then each stage's flags over it.
 #[derive(Args, Debug, Clone)]
 pub struct ParamArgs {
@@ -315,6 +347,9 @@ pub struct ParamArgs {
     /// Depth-image repair.
     #[command(flatten)]
     pub fill: FillArgs,
+    /// Cross-view evidence.
+    #[command(flatten)]
+    pub evidence: EvidenceArgs,
 }
 
 impl ParamArgs {
@@ -330,6 +365,7 @@ impl ParamArgs {
         self.detect.apply(&mut c.detect)?;
         self.characterize.apply(&mut c.characterize)?;
         self.classify.apply(&mut c.classify)?;
+        self.evidence.apply(&mut c.evidence)?;
         c.classify.load_model()?;
         self.fill.apply(&mut c.fill)?;
         c.validate()?;

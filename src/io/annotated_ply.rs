@@ -11,10 +11,13 @@
 //! element face F:    list uchar int vertex_indices
 //! element hole H:    int id; uchar label; float score, irregularity,
 //!                    torsion_entropy, tangent_entropy, shape_index, perimeter,
-//!                    area; int contour_points
+//!                    area; int contour_points; uchar class_source;
+//!                    float surface_seen, seen_through, unobserved
 //! element contour C: int hole; int vertex      (every contour, in hole order)
 //! ```
-//! Labels: 0 surface, 1 border, 2 opening, 3 artifact, 4 unclassified. Undefined
+//! Labels: 0 surface, 1 border, 2 opening, 3 artifact, 4 unclassified.
+//! `class_source`: 1 the single-view model, 2 cross-view evidence (`--poses`);
+//! the evidence shares are NaN without evidence. Undefined
 //! hole measures are NaN in the `hole` element (`nan` in ascii, which C's
 //! `strtof`, numpy and Rust parse); the vertex irregularity is never NaN: 0 off
 //! contours and for holes without one.
@@ -90,6 +93,22 @@ fn hole_floats(h: &crate::outcome::HoleOutcome) -> [f32; 7] {
     ]
 }
 
+/// The `hole` element's `class_source` code and evidence shares.
+fn hole_evidence(h: &crate::outcome::HoleOutcome) -> (u8, [f32; 3]) {
+    let code = match h.class_source {
+        crate::outcome::ClassSource::Model => 1,
+        crate::outcome::ClassSource::Evidence => 2,
+    };
+    let shares = h.evidence.as_ref().map_or([f32::NAN; 3], |e| {
+        [
+            e.surface_seen as f32,
+            e.seen_through as f32,
+            e.unobserved as f32,
+        ]
+    });
+    (code, shares)
+}
+
 /// How the annotated PLY is written.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct PlyOptions {
@@ -120,6 +139,8 @@ fn header(o: &ViewOutcome, opt: &PlyOptions) -> String {
          property float irregularity\nproperty float torsion_entropy\n\
          property float tangent_entropy\nproperty float shape_index\n\
          property float perimeter\nproperty float area\nproperty int contour_points\n\
+         property uchar class_source\nproperty float surface_seen\n\
+         property float seen_through\nproperty float unobserved\n\
          element contour {}\nproperty int hole\nproperty int vertex\nend_header\n",
         env!("CARGO_PKG_VERSION"),
         o.view.points.len(),
@@ -197,7 +218,16 @@ pub fn write_to(
                     let _ = write!(buf, " {v}");
                 }
             }
-            let _ = writeln!(buf, " {}", h.hole.contour.len());
+            let (code, shares) = hole_evidence(h);
+            let _ = write!(buf, " {} {code}", h.hole.contour.len());
+            for v in shares {
+                if v.is_nan() {
+                    buf.extend_from_slice(b" nan");
+                } else {
+                    let _ = write!(buf, " {v}");
+                }
+            }
+            buf.push(b'\n');
             flush(&mut buf, w, false)?;
         }
         for h in &o.holes {
@@ -231,6 +261,11 @@ pub fn write_to(
             buf.extend_from_slice(&v.to_le_bytes());
         }
         buf.extend_from_slice(&(h.hole.contour.len() as i32).to_le_bytes());
+        let (code, shares) = hole_evidence(h);
+        buf.push(code);
+        for v in shares {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
         flush(&mut buf, w, false)?;
     }
     for h in &o.holes {

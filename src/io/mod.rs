@@ -34,6 +34,7 @@ pub mod npy;
 pub mod pgm;
 mod ply;
 pub mod png;
+pub mod poses;
 pub mod report;
 pub mod tiff;
 

@@ -8,7 +8,9 @@
 use serde::Serialize;
 
 use crate::config::Config;
-use crate::outcome::{Class, Contribution, FeatureValues, ViewOutcome, ViewTimings};
+use crate::outcome::{
+    Class, ClassSource, Contribution, Evidence, FeatureValues, ViewOutcome, ViewTimings,
+};
 use crate::view::{InputKind, P3, Projection};
 
 /// Border loops of a view.
@@ -27,6 +29,11 @@ pub struct HoleReport {
     pub id: u32,
     /// `artifact`, `opening` or `unclassified`.
     pub class: Class,
+    /// Where `class` comes from: `evidence` (a decisive cross-view verdict) or
+    /// `model` (the single-view classifier).
+    pub class_source: ClassSource,
+    /// Cross-view evidence (null without `--poses`).
+    pub evidence: Option<Evidence>,
     /// Why the hole is unclassified (null otherwise).
     pub reason: Option<String>,
     /// The number the class threshold is applied to (higher means artifact).
@@ -158,6 +165,8 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
         .map(|h| HoleReport {
             id: h.hole.id,
             class: h.classification.class,
+            class_source: h.class_source,
+            evidence: h.evidence.clone(),
             reason: h.classification.reason.clone(),
             score: h.classification.score,
             irregularity: h.classification.irregularity,

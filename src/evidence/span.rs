@@ -1,0 +1,332 @@
+//! The hole's region in its view's pixels and the surface its rim spans.
+//!
+//! * The region: every pixel whose centre lies inside the hole's contour (even-odd
+//!   rule over the contour's pixels), the contour pixels themselves excluded. It
+//!   holds the hole and what the hole encloses (islands, and the background a
+//!   slot lets the view see): measured on real frames, the shares computed over
+//!   the hole alone miss the slots (`/work/shared/notes`, coverage 0.95 vs 0.64).
+//! * The spanning surface: a membrane (the discrete Laplace equation, solved by
+//!   over-relaxed Gauss-Seidel from an inverse-distance start) over the
+//!   camera's span value ([`Camera::span_value`]: inverse depth for a pinhole,
+//!   in which planes are linear), pinned to the measured pixels around the
+//!   region. Across a depth step the near side of the rim is left free: the
+//!   rim's depths are split at their largest gap when the gap exceeds the free-
+//!   space margin and the far side holds at least [`FAR_SIDE_MIN_SHARE`] of the
+//!   rim, and the near pixels then pin nothing. An occlusion shadow is so spanned
+//!   on the background it hides, a slot at the object's depth.
+
+use super::camera::{Camera, DepthMap};
+
+/// The far side of a rim split must hold at least this share of its pixels.
+pub const FAR_SIDE_MIN_SHARE: f64 = 0.2;
+
+/// A hole's region with the spanning surface's depth at each pixel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Span {
+    /// Region pixels (row-major indices into the view's map).
+    pub pixels: Vec<usize>,
+    /// Depth of the spanning surface at each pixel.
+    pub depth: Vec<f64>,
+    /// Whether the rim was split across a depth step (its near side free).
+    pub stepped: bool,
+}
+
+/// Pixels inside the closed polygon through `contour` (pixel positions), minus
+/// the contour's own pixels; row-major indices into a `width` x `height` map.
+pub fn region(contour: &[[u32; 2]], width: u32, height: u32) -> Vec<usize> {
+    if contour.len() < 3 {
+        return Vec::new();
+    }
+    let w = width as usize;
+    let (mut vmin, mut vmax) = (u32::MAX, 0);
+    for p in contour {
+        vmin = vmin.min(p[1]);
+        vmax = vmax.max(p[1]);
+    }
+    let on_contour: std::collections::HashSet<usize> = contour
+        .iter()
+        .map(|p| p[1] as usize * w + p[0] as usize)
+        .collect();
+    let mut out = Vec::new();
+    let n = contour.len();
+    let mut xs = Vec::new();
+    for v in vmin..=vmax.min(height.saturating_sub(1)) {
+        let y = f64::from(v);
+        xs.clear();
+        for i in 0..n {
+            let (a, b) = (contour[i], contour[(i + 1) % n]);
+            let (ay, by) = (f64::from(a[1]), f64::from(b[1]));
+            // Half-open rule: an edge counts when the scanline lies in [min, max).
+            if (ay <= y) != (by <= y) {
+                let t = (y - ay) / (by - ay);
+                xs.push(f64::from(a[0]) + t * (f64::from(b[0]) - f64::from(a[0])));
+            }
+        }
+        xs.sort_by(f64::total_cmp);
+        for pair in xs.chunks_exact(2) {
+            let lo = pair[0].ceil().max(0.0) as u32;
+            let hi = pair[1].floor().min(f64::from(width) - 1.0);
+            if hi < 0.0 {
+                continue;
+            }
+            for u in lo..=hi as u32 {
+                let i = v as usize * w + u as usize;
+                if !on_contour.contains(&i) {
+                    out.push(i);
+                }
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// The spanning surface over `pixels` of `map`; `margin(depth)` is the free-
+/// space margin that decides a rim step. `None` when no measured pixel borders
+/// the region.
+pub fn span(map: &DepthMap, pixels: Vec<usize>, margin: &dyn Fn(f64) -> f64) -> Option<Span> {
+    if pixels.is_empty() {
+        return None;
+    }
+    let w = map.width as usize;
+    let h = map.height as usize;
+    let mut slot = std::collections::HashMap::with_capacity(pixels.len());
+    for (k, &i) in pixels.iter().enumerate() {
+        slot.insert(i, k);
+    }
+    let neighbours = |i: usize| {
+        let (u, v) = (i % w, i / w);
+        let mut n = [usize::MAX; 4];
+        if u > 0 {
+            n[0] = i - 1;
+        }
+        if u + 1 < w {
+            n[1] = i + 1;
+        }
+        if v > 0 {
+            n[2] = i - w;
+        }
+        if v + 1 < h {
+            n[3] = i + w;
+        }
+        n
+    };
+    // The rim: measured pixels outside the region next to it.
+    let mut rim: Vec<usize> = Vec::new();
+    for &i in &pixels {
+        for j in neighbours(i) {
+            if j != usize::MAX && !slot.contains_key(&j) && map.depth[j].is_finite() {
+                rim.push(j);
+            }
+        }
+    }
+    rim.sort_unstable();
+    rim.dedup();
+    if rim.is_empty() {
+        return None;
+    }
+    let mut depths: Vec<f64> = rim.iter().map(|&j| map.depth[j]).collect();
+    depths.sort_by(f64::total_cmp);
+    // The largest gap between successive rim depths, if it is a step.
+    let mut cut = f64::NEG_INFINITY;
+    let mut best = 0.0;
+    for k in 0..depths.len() - 1 {
+        let gap = depths[k + 1] - depths[k];
+        let far_share = (depths.len() - k - 1) as f64 / depths.len() as f64;
+        if gap > margin(depths[k + 1]) && far_share >= FAR_SIDE_MIN_SHARE && gap > best {
+            best = gap;
+            cut = depths[k];
+        }
+    }
+    let stepped = cut.is_finite();
+    let pinned: std::collections::HashMap<usize, f64> = rim
+        .iter()
+        .filter(|&&j| map.depth[j] > cut)
+        .map(|&j| (j, map.camera.span_value(map.depth[j])))
+        .collect();
+    let values = membrane(&pixels, &slot, &pinned, map.width, &neighbours, &map.camera);
+    Some(Span {
+        depth: values.iter().map(|&s| map.camera.span_depth(s)).collect(),
+        pixels,
+        stepped,
+    })
+}
+
+/// Solves the membrane over `pixels` (indices in `slot`) pinned to `pinned`.
+fn membrane(
+    pixels: &[usize],
+    slot: &std::collections::HashMap<usize, usize>,
+    pinned: &std::collections::HashMap<usize, f64>,
+    width: u32,
+    neighbours: &dyn Fn(usize) -> [usize; 4],
+    _camera: &Camera,
+) -> Vec<f64> {
+    let w = width as usize;
+    // Inverse-distance start from up to 64 pinned pixels.
+    let mut anchors: Vec<(f64, f64, f64)> = pinned
+        .iter()
+        .map(|(&j, &s)| ((j % w) as f64, (j / w) as f64, s))
+        .collect();
+    anchors.sort_by(|a, b| {
+        (a.0, a.1)
+            .partial_cmp(&(b.0, b.1))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let step = anchors.len().div_ceil(64).max(1);
+    let anchors: Vec<_> = anchors.into_iter().step_by(step).collect();
+    let mut s: Vec<f64> = pixels
+        .iter()
+        .map(|&i| {
+            let (u, v) = ((i % w) as f64, (i / w) as f64);
+            let (mut num, mut den) = (0.0, 0.0);
+            for &(au, av, a) in &anchors {
+                let d2 = (u - au).powi(2) + (v - av).powi(2);
+                let wt = 1.0 / (d2 * d2).max(1e-12);
+                num += wt * a;
+                den += wt;
+            }
+            num / den
+        })
+        .collect();
+    // The neighbour lists once: a slot index, or a pinned value.
+    enum Nb {
+        Free(usize),
+        Pin(f64),
+    }
+    let lists: Vec<Vec<Nb>> = pixels
+        .iter()
+        .map(|&i| {
+            neighbours(i)
+                .into_iter()
+                .filter(|&j| j != usize::MAX)
+                .filter_map(|j| match (slot.get(&j), pinned.get(&j)) {
+                    (Some(&k), _) => Some(Nb::Free(k)),
+                    (None, Some(&v)) => Some(Nb::Pin(v)),
+                    _ => None,
+                })
+                .collect()
+        })
+        .collect();
+    let scale = s.iter().map(|x| x.abs()).sum::<f64>() / s.len() as f64;
+    let max_iter = (4.0e7 / pixels.len() as f64).clamp(50.0, 3000.0) as usize;
+    let omega = 1.85;
+    for _ in 0..max_iter {
+        let mut change: f64 = 0.0;
+        for k in 0..pixels.len() {
+            let l = &lists[k];
+            if l.is_empty() {
+                continue;
+            }
+            let sum: f64 = l
+                .iter()
+                .map(|n| match n {
+                    Nb::Free(m) => s[*m],
+                    Nb::Pin(v) => *v,
+                })
+                .sum();
+            let target = sum / l.len() as f64;
+            let delta = omega * (target - s[k]);
+            s[k] += delta;
+            change = change.max(delta.abs());
+        }
+        if change <= 1e-7 * scale {
+            break;
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::view::Intrinsics;
+
+    fn map_with(width: u32, height: u32, depth: impl Fn(u32, u32) -> Option<f64>) -> DepthMap {
+        let k = Intrinsics {
+            fx: 100.0,
+            fy: 100.0,
+            cx: f64::from(width) / 2.0,
+            cy: f64::from(height) / 2.0,
+        };
+        let mut points = Vec::new();
+        let mut d = Vec::new();
+        for v in 0..height {
+            for u in 0..width {
+                match depth(u, v) {
+                    Some(z) => {
+                        points.push(k.unproject_planar(f64::from(u), f64::from(v), z));
+                        d.push(z);
+                    }
+                    None => {
+                        points.push([f64::NAN; 3]);
+                        d.push(f64::NAN);
+                    }
+                }
+            }
+        }
+        DepthMap {
+            width,
+            height,
+            points,
+            depth: d,
+            camera: Camera::Pinhole(k),
+        }
+    }
+
+    fn square(lo: u32, hi: u32) -> Vec<[u32; 2]> {
+        let mut c = Vec::new();
+        for u in lo..hi {
+            c.push([u, lo]);
+        }
+        for v in lo..hi {
+            c.push([hi, v]);
+        }
+        for u in (lo + 1..=hi).rev() {
+            c.push([u, hi]);
+        }
+        for v in (lo + 1..=hi).rev() {
+            c.push([lo, v]);
+        }
+        c
+    }
+
+    #[test]
+    fn region_of_a_square_contour() {
+        let r = region(&square(2, 6), 10, 10);
+        assert_eq!(r.len(), 9); // the 3 x 3 inside
+        assert!(r.contains(&(3 * 10 + 3)) && r.contains(&(5 * 10 + 5)));
+        assert!(!r.contains(&(2 * 10 + 2)));
+    }
+
+    #[test]
+    fn membrane_spans_a_plane_exactly() {
+        // A tilted plane in inverse depth: 1/z = 0.5 + 0.01 u.
+        let hole = |u: u32, v: u32| (3..=7).contains(&u) && (3..=7).contains(&v);
+        let map = map_with(12, 12, |u, v| {
+            (!hole(u, v)).then(|| 1.0 / (0.5 + 0.01 * f64::from(u)))
+        });
+        let px = region(&square(2, 8), 12, 12);
+        let s = span(&map, px, &|z| 0.05 * z).unwrap();
+        assert!(!s.stepped);
+        for (&i, &d) in s.pixels.iter().zip(&s.depth) {
+            let want = 1.0 / (0.5 + 0.01 * (i % 12) as f64);
+            assert!((d - want).abs() < 1e-5, "{d} vs {want}");
+        }
+    }
+
+    #[test]
+    fn a_shadow_spans_the_far_side() {
+        // Left of the hole a near object (1 m), right the wall (2 m).
+        let hole = |u: u32, v: u32| (3..=7).contains(&u) && (3..=7).contains(&v);
+        let map = map_with(12, 12, |u, v| {
+            (!hole(u, v)).then_some(if u < 5 { 1.0 } else { 2.0 })
+        });
+        let px = region(&square(2, 8), 12, 12);
+        let s = span(&map, px, &|z| 0.05 * z).unwrap();
+        assert!(s.stepped);
+        for d in &s.depth {
+            assert!((d - 2.0).abs() < 1e-4, "{d}");
+        }
+    }
+}
