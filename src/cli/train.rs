@@ -74,8 +74,17 @@ pub fn train(a: &TrainArgs) -> Result<ExitCode> {
             params.features.push(name);
         }
     }
-    let data = a.data.iter().map(|d| d.display().to_string()).collect();
-    let mut model = train::train(&set.samples, &params, data)?;
+    let data: Vec<String> = a.data.iter().map(|d| d.display().to_string()).collect();
+    let mut model = train::train(&set.samples, &params, data.clone())?;
+    // the canonical command that fits this model again (the output aside)
+    let mut command = vec!["train".to_string(), "--data".to_string()];
+    command.extend(data);
+    command.extend(["--features".to_string(), params.features.join(",")]);
+    command.extend(["--l2".to_string(), params.l2.to_string()]);
+    if !params.note.is_empty() {
+        command.extend(["--note".to_string(), params.note.clone()]);
+    }
+    model.training.command = command;
     model.training.unmatched = set.unmatched.len();
     model.training.unscored = set.unscored.len();
     let mut tests = Vec::new();

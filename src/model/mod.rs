@@ -189,6 +189,11 @@ pub struct Provenance {
     pub training_auc: f64,
     /// Balanced accuracy on the training data at the threshold.
     pub training_balanced_accuracy: f64,
+    /// The `lacuna` arguments that fit this model (`train --data ... --features
+    /// ... --l2 ... --note ...`, without the output): run from the repository
+    /// root with `-o FILE`, they write this file again, byte for byte
+    /// (`tests/classifier.rs` checks it for the shipped model).
+    pub command: Vec<String>,
 }
 
 /// A logistic-regression hole classifier.
