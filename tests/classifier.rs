@@ -285,7 +285,11 @@ fn the_shipped_model_is_the_synth_trained_one() {
 fn the_shipped_model_is_rebuilt_byte_for_byte_by_its_documented_training_command() {
     let m = Model::builtin().unwrap();
     let command = &m.training.command;
-    assert_eq!(command.first().map(String::as_str), Some("train"), "{command:?}");
+    assert_eq!(
+        command.first().map(String::as_str),
+        Some("train"),
+        "{command:?}"
+    );
     // the training set is shipped in data/training/, and docs/BENCHMARK.md shows
     // the command (tests/docs.rs runs that block)
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -293,7 +297,10 @@ fn the_shipped_model_is_rebuilt_byte_for_byte_by_its_documented_training_command
     for folder in &m.training.data {
         assert!(folder.starts_with("data/training/"), "{folder}");
         assert!(root.join(folder).is_dir(), "{folder}");
-        assert!(doc.contains(folder.as_str()), "docs/BENCHMARK.md does not name {folder}");
+        assert!(
+            doc.contains(folder.as_str()),
+            "docs/BENCHMARK.md does not name {folder}"
+        );
     }
     assert!(doc.contains("lacuna train --data data/training/"));
     let dir = tempfile::tempdir().unwrap();
@@ -307,5 +314,8 @@ fn the_shipped_model_is_rebuilt_byte_for_byte_by_its_documented_training_command
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rebuilt = std::fs::read_to_string(&out).unwrap();
     let shipped = std::fs::read_to_string(root.join("src/model/default.json")).unwrap();
-    assert!(rebuilt == shipped, "the training command gives another model:\n{rebuilt}");
+    assert!(
+        rebuilt == shipped,
+        "the training command gives another model:\n{rebuilt}"
+    );
 }
