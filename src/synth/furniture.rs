@@ -25,8 +25,8 @@ use std::f64::consts::PI;
 use super::fixtures::Rng;
 use super::raycast::{Cutout, Frame, Shape};
 use super::scene::{
-    Object, Patch, PatchKind, Scene, Variant, add_patches, mesh_object, pick, random_cutouts,
-    random_sensor, range, wall,
+    Object, Patch, PatchKind, Scene, Variant, mesh_object, pick, random_cutouts, random_sensor,
+    range, wall, with_patches,
 };
 
 /// An object named `name` of `shape` placed at `local` inside `room`.
@@ -361,13 +361,7 @@ pub fn furniture_scene(seed: u64, width: u32, height: u32, v: &Variant) -> Scene
     if rng.next_f64() < 0.5 {
         board(rng, &room, floor_y, wall_z, &mut objects);
     }
-    let count = pick(rng, 4);
-    add_patches(rng, &mut objects, &sensor, v.dropouts, count);
-    Scene {
-        seed,
-        sensor,
-        objects,
-    }
+    with_patches(rng, seed, sensor, objects, v.dropouts, 4)
 }
 
 /// The names [`furniture_scene`] gives its objects (besides the shipped meshes).

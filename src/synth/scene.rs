@@ -632,8 +632,21 @@ fn benchmark_objects(rng: &mut Rng, seed: u64, sensor: Sensor, v: &Variant) -> S
         });
     }
     // material patches on visible surfaces: aim at a random pixel, patch where it hits
-    let count = pick(rng, 5);
-    add_patches(rng, &mut objects, &sensor, v.dropouts, count);
+    with_patches(rng, seed, sensor, objects, v.dropouts, 5)
+}
+
+/// The scene of `objects` after `pick(rng, max)` material patches
+/// ([`add_patches`]).
+pub(crate) fn with_patches(
+    rng: &mut Rng,
+    seed: u64,
+    sensor: Sensor,
+    mut objects: Vec<Object>,
+    dropouts: Dropouts,
+    max: usize,
+) -> Scene {
+    let count = pick(rng, max);
+    add_patches(rng, &mut objects, &sensor, dropouts, count);
     Scene {
         seed,
         sensor,
