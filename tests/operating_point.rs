@@ -86,7 +86,9 @@ fn calibrate_write_config_moves_the_default_profiles_threshold_and_detect_flips_
         "--write-config",
         s(&cfg),
     ]);
-    let expected = (h[first_artifact - 1].2 + h[first_artifact].2) / 2.0;
+    // the midpoint as calibrate computes it (lowest opening + half the gap)
+    let (lo, hi) = (h[first_artifact - 1].2, h[first_artifact].2);
+    let expected = lo + (hi - lo) / 2.0;
     assert!(expected > 0.5, "{expected}");
     assert!(
         stdout(&o).contains(&format!("threshold {expected}")),
@@ -95,10 +97,9 @@ fn calibrate_write_config_moves_the_default_profiles_threshold_and_detect_flips_
     );
     let config: Value = serde_json::from_slice(&std::fs::read(&cfg).unwrap()).unwrap();
     assert_eq!(config["classify"]["profile"], "model");
-    assert_eq!(
-        config["classify"]["model_threshold"].as_f64(),
-        Some(expected)
-    );
+    // (serde_json's default float reading may be one unit in the last place off)
+    let written = config["classify"]["model_threshold"].as_f64().unwrap();
+    assert!((written - expected).abs() < 1e-12, "{written} {expected}");
 
     let rep2 = dir.path().join("r2.jsonl");
     let mut args: Vec<String> = ["detect", "--no-timings", "--config"]
