@@ -168,6 +168,21 @@ const RAY_TOLERANCE: f64 = 1e-6;
 /// Largest window half-width of a k-nearest query before it goes to a k-d tree.
 const MAX_HALF_WIDTH: i64 = 48;
 
+/// Half-width of the windows a k-nearest query visits through [`OFFSETS`].
+const TABLE_HALF_WIDTH: i64 = 4;
+
+/// The pixel offsets of the window of half-width [`TABLE_HALF_WIDTH`], ring by
+/// ring (Chebyshev distance), each ring nearest first: every window of
+/// half-width `w` up to it is the first `(2w + 1)^2` entries.
+static OFFSETS: std::sync::LazyLock<Vec<[i64; 2]>> = std::sync::LazyLock::new(|| {
+    let t = TABLE_HALF_WIDTH;
+    let mut v: Vec<[i64; 2]> = (-t..=t)
+        .flat_map(|dv| (-t..=t).map(move |du| [du, dv]))
+        .collect();
+    v.sort_by_key(|&[du, dv]| (du.abs().max(dv.abs()), du * du + dv * dv, dv, du));
+    v
+});
+
 /// Largest window half-width of a radius query before it goes to a k-d tree
 /// (the context of a hole reaches 8 contour spacings, and on noisy depth the 3D
 /// spacing of a contour is several pixels').
@@ -614,9 +629,31 @@ impl Surface {
         while (2 * w + 1) * (2 * w + 1) < k as i64 + 1 {
             w += 1;
         }
-        for ring in 0..=w {
-            map.each_on_ring(cu, cv, ring, |i| offer(best, i));
-        }
+        // Away from the grid's edges the windows up to TABLE_HALF_WIDTH are
+        // read through the offset table, without clipping.
+        let t = TABLE_HALF_WIDTH;
+        let interior = cu >= t && cv >= t && cu + t < map.width && cv + t < map.height;
+        let centre = cv * map.width + cu;
+        let mut visited = 0usize;
+        let mut visit = |best: &mut Vec<Neighbour>, w: i64| {
+            if interior && w <= t {
+                let end = ((2 * w + 1) * (2 * w + 1)) as usize;
+                for &[du, dv] in &OFFSETS[visited..end] {
+                    let s = map.slot[(centre + dv * map.width + du) as usize];
+                    if s != EMPTY {
+                        offer(best, s as usize);
+                    }
+                }
+                visited = end;
+            } else {
+                let first = if visited == 0 { 0 } else { w };
+                for ring in first..=w {
+                    map.each_on_ring(cu, cv, ring, |i| offer(best, i));
+                }
+                visited = usize::MAX;
+            }
+        };
+        visit(best, w);
         loop {
             let b = camera.bound(p, w);
             if best.len() == k && best[k - 1].distance_sq < b * b {
@@ -627,7 +664,7 @@ impl Surface {
                 best.clear();
                 return false;
             }
-            map.each_on_ring(cu, cv, w, |i| offer(best, i));
+            visit(best, w);
         }
     }
 }

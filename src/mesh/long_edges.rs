@@ -74,8 +74,19 @@ pub fn default_k(kind: InputKind) -> usize {
 
 /// Applies the rule to every edge of `mesh` (whose points are `view.points`).
 pub fn remove_long_edges(view: &RangeView, mesh: &TriMesh, params: &Params) -> Removal {
-    let h = local_spacing(mesh, params.k.unwrap_or_else(|| default_k(view.kind)));
-    let median_spacing = median(&h);
+    let k = params.k.unwrap_or_else(|| default_k(view.kind));
+    // Organized views: the same h and median from the pixel grid (grid_edges).
+    let (h, median_spacing) = match super::grid_edges::grid_spacing(view, mesh, k) {
+        Some(h) => {
+            let m = super::grid_edges::grid_median(&h);
+            (h, m)
+        }
+        None => {
+            let h = local_spacing(mesh, k);
+            let m = median(&h);
+            (h, m)
+        }
+    };
     if mesh.from_mesh {
         return Removal {
             removed: vec![false; mesh.triangles.len()],

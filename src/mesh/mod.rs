@@ -8,6 +8,7 @@
 //! * [`canonical`]: tie-breaking and numbering that make the two paths agree
 //!   triangle for triangle;
 //! * [`spacing`]: the local sampling spacing `h(v)`;
+//! * [`grid_edges`]: the same `h(v)` on organized views from the pixel grid;
 //! * [`long_edges`]: the too-long-edge rule that removes triangles.
 //!
 //! Everything downstream (hole regions, contours) works on [`TriMesh`] only, so
@@ -15,6 +16,7 @@
 
 pub mod canonical;
 pub mod grid;
+pub mod grid_edges;
 pub mod long_edges;
 pub mod projection;
 pub mod spacing;
