@@ -86,12 +86,23 @@ enum Gap {
 
 /// Applies the rule to every edge of `mesh` (whose points are `view.points`).
 pub fn remove_long_edges(view: &RangeView, mesh: &TriMesh, params: &Params) -> Removal {
+    // Organized views: h and its median from the pixel grid (grid_edges).
+    let mut grid_median = None;
     let gap = match params.k {
         None if uses_metric(view.kind) && !mesh.from_mesh => Gap::Metric(local_metrics(mesh)),
-        k => Gap::Shortest(local_spacing(mesh, k.unwrap_or(GRID_K))),
+        k => {
+            let k = k.unwrap_or(GRID_K);
+            match super::grid_edges::grid_spacing(view, mesh, k) {
+                Some(h) => {
+                    grid_median = Some(super::grid_edges::grid_median(&h));
+                    Gap::Shortest(h)
+                }
+                None => Gap::Shortest(local_spacing(mesh, k)),
+            }
+        }
     };
     let median_spacing = match &gap {
-        Gap::Shortest(h) => median(h),
+        Gap::Shortest(h) => grid_median.unwrap_or_else(|| median(h)),
         Gap::Metric(m) => median(&m.iter().map(Metric::mean_spacing).collect::<Vec<_>>()),
     };
     if mesh.from_mesh {
