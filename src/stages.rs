@@ -198,14 +198,8 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
         .iter()
         .map(|&i| d.view.points[i as usize])
         .collect();
-    let empty;
-    let surface = match &d.surface {
-        Some(s) => s,
-        None => {
-            empty = Surface::new(Vec::new());
-            &empty
-        }
-    };
+    let mut empty = None;
+    let surface = stored_or(&d.surface, &mut empty, || Surface::new(Vec::new()));
     let mut features =
         characterize::characterize(&contour, surface, d.view.viewpoint, &config.characterize);
     let mut c = hole_cues(d, hole, &contour, config);
@@ -274,14 +268,8 @@ fn hole_cues(d: &DetectedView, hole: &Hole, contour: &[P3], config: &Config) -> 
         area: hole.area,
         viewpoint: vp,
     };
-    let empty;
-    let domain = match &d.domain {
-        Some(x) => x,
-        None => {
-            empty = Domain::new(Vec::new());
-            &empty
-        }
-    };
+    let mut empty = None;
+    let domain = stored_or(&d.domain, &mut empty, || Domain::new(Vec::new()));
     cues::compute(&geometry, domain, &config.characterize)
 }
 
@@ -322,6 +310,19 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         holes,
         timings,
         fill: None,
+    }
+}
+
+/// The index `stored` with the view, or (a view without holes has none) an
+/// empty one made by `make` and kept in `slot`.
+fn stored_or<'a, T>(
+    stored: &'a Option<T>,
+    slot: &'a mut Option<T>,
+    make: impl FnOnce() -> T,
+) -> &'a T {
+    match stored {
+        Some(s) => s,
+        None => slot.insert(make()),
     }
 }
 

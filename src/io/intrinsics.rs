@@ -475,15 +475,24 @@ mod tests {
         assert_eq!(e, "cam.json: intrinsics: intrinsic_matrix: missing");
     }
 
+    /// The intrinsics of `text` read as the file `name`, after checking the
+    /// format and image size found.
+    fn parsed(
+        name: &str,
+        text: &str,
+        format: IntrinsicsFormat,
+        size: Option<[u32; 2]>,
+    ) -> Intrinsics {
+        let c = parse(name, text).unwrap();
+        assert_eq!((c.format, c.size), (format, size));
+        c.intrinsics
+    }
+
     #[test]
     fn ros_camera_info_yaml() {
         let t = "image_width: 640\nimage_height: 480\ncamera_name: kinect\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [570.3, 0, 319.5,\n    0, 570.3, 239.5, 0, 0, 1]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [0, 0, 0, 0, 0]\n";
-        let c = parse("cam.yaml", t).unwrap();
-        assert_eq!(c.intrinsics, k(570.3, 570.3, 319.5, 239.5));
-        assert_eq!(
-            (c.format, c.size),
-            (IntrinsicsFormat::RosYaml, Some([640, 480]))
-        );
+        let c = parsed("cam.yaml", t, IntrinsicsFormat::RosYaml, Some([640, 480]));
+        assert_eq!(c, k(570.3, 570.3, 319.5, 239.5));
         let block =
             "width: 64\nheight: 48\nK:\n- 50.0\n- 0\n- 31.5\n- 0\n- 50.0\n- 23.5\n- 0\n- 0\n- 1\n";
         let c = parse("info.yaml", block).unwrap();
@@ -499,12 +508,8 @@ mod tests {
     #[test]
     fn colmap_pinhole_models_shift_the_principal_point() {
         let t = "# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n1 PINHOLE 640 480 585 586 320.5 240.5\n";
-        let c = parse("cameras.txt", t).unwrap();
-        assert_eq!(c.intrinsics, k(585.0, 586.0, 320.0, 240.0));
-        assert_eq!(
-            (c.format, c.size),
-            (IntrinsicsFormat::Colmap, Some([640, 480]))
-        );
+        let c = parsed("cameras.txt", t, IntrinsicsFormat::Colmap, Some([640, 480]));
+        assert_eq!(c, k(585.0, 586.0, 320.0, 240.0));
         let c = parse("cameras.txt", "3 SIMPLE_PINHOLE 320 240 300 160 120\n").unwrap();
         assert_eq!(c.intrinsics, k(300.0, 300.0, 159.5, 119.5));
         let e = parse(
