@@ -325,6 +325,52 @@ impl Job {
         out
     }
 
+    /// Probes every existing folder the run writes into (a temporary file
+    /// created and removed at once), so that a read-only or otherwise
+    /// unwritable output folder stops the run before the first input is read.
+    /// Devices and FIFOs (`/dev/null`) are written in place and not probed;
+    /// missing folders are left to the writers, which name them.
+    fn probe_output_folders(&self) -> Result<(), io::atomic::WriteError> {
+        let mut folders = std::collections::BTreeSet::new();
+        for planned in self.planned_outputs() {
+            let crate::plan::PlannedTarget::File(path) = &planned.target else {
+                continue;
+            };
+            if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+                continue;
+            }
+            let folder = match path.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                _ => PathBuf::from("."),
+            };
+            if folder.is_dir() {
+                folders.insert(folder);
+            }
+        }
+        for folder in folders {
+            let probe = folder.join(format!(".lacuna-probe-{}.tmp", std::process::id()));
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&probe)
+            {
+                Ok(file) => {
+                    drop(file);
+                    let _ = std::fs::remove_file(&probe);
+                }
+                // Another run of this process id left it: the folder is writable.
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                Err(source) => {
+                    return Err(io::atomic::WriteError {
+                        path: folder.display().to_string(),
+                        source,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// `--fill`: a file for one input, else a folder, never standard input
     /// (overlaps with inputs and other outputs: [`crate::plan::check`]).
     fn check_fill(&self, several: bool) -> Result<(), RunError> {
@@ -887,6 +933,7 @@ pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunE
             })?;
         }
     }
+    job.probe_output_folders()?;
     let jobs = job.jobs.max(1);
     let (view_tx, view_rx) = bounded::<ToDetect>(CAPACITY);
     let (contour_tx, contour_rx) = bounded::<ContourJob>(CAPACITY * jobs);

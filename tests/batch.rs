@@ -172,3 +172,48 @@ fn report_form_follows_the_extension_not_the_number_of_inputs() {
     let o = run_with_stdin(&["detect", one, "--report", "-", "--no-timings"], "");
     assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 1);
 }
+
+/// A read-only output folder is found before the first input is processed:
+/// nothing is read, no summary line is printed and the report is not written.
+/// As root, `chmod` does not stop writes, so the folder is Linux's sysfs root,
+/// which refuses new files to everyone.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_read_only_output_folder_stops_the_batch_before_the_first_input() {
+    let sys = Path::new("/sys");
+    if !sys.is_dir() || tempfile::tempfile_in(sys).is_ok() {
+        eprintln!("skipped: /sys is missing or writable here");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    make_batch(dir.path(), 3);
+    let report = dir.path().join("batch.jsonl");
+    let o = common::run(&[
+        "detect",
+        dir.path().to_str().unwrap(),
+        "-o",
+        "/sys/",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("/sys") && err.contains("cannot write"),
+        "{err}"
+    );
+    assert!(!err.contains("scan00"), "an input was processed: {err}");
+    assert!(!report.exists(), "the report was written");
+    // A writable folder runs the same batch.
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let o = common::run(&[
+        "detect",
+        dir.path().to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(outputs(&out).len(), 3);
+}

@@ -12,8 +12,6 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use thiserror::Error;
-
 /// Where an output goes.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Target {
@@ -34,15 +32,24 @@ impl Target {
     }
 }
 
-/// Why an output could not be written. Display names the file.
-#[derive(Debug, Error)]
-#[error("{path}: cannot write: {source}")]
+/// Why an output could not be written. Display names the file and gives the
+/// reason on one line; the reason is part of the message, so the error has no
+/// separate `source` (an error chain would print it twice).
+#[derive(Debug)]
 pub struct WriteError {
     /// The output file (`-` for standard output).
     pub path: String,
     /// The underlying error.
     pub source: std::io::Error,
 }
+
+impl std::fmt::Display for WriteError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: cannot write: {}", self.path, self.source)
+    }
+}
+
+impl std::error::Error for WriteError {}
 
 /// Writes `bytes` to `target`: for a path, through a temporary file in the same
 /// folder renamed over the target, so a reader never sees a partial file.
