@@ -7,7 +7,8 @@
 //! * Hostile headers: `width x height x bytes per sample` must be at most
 //!   [`MAX_EXPANSION`] x file size + 1 MiB before anything is decoded (LZW
 //!   cannot expand more than about 2730:1, deflate 1032:1), and the crate's own
-//!   decoding buffers are held to the same limit.
+//!   decoding buffers are held to the same limit. Every tag of the first IFD must
+//!   fit in the file (count x type size) before the crate reads it.
 
 use std::io::Cursor;
 
@@ -41,6 +42,7 @@ pub fn decode(name: &str, bytes: &[u8]) -> Result<DepthImage, ReadError> {
         format: "TIFF",
         message,
     };
+    check_first_ifd(bytes).map_err(|m| err(format!("bad header: {m}")))?;
     let limit = MAX_EXPANSION
         .saturating_mul(bytes.len() as u64)
         .saturating_add(1 << 20);
@@ -99,6 +101,63 @@ pub fn decode(name: &str, bytes: &[u8]) -> Result<DepthImage, ReadError> {
         height,
         samples,
     })
+}
+
+/// Checks the first IFD's entries against the file before the `tiff` crate
+/// reads them: a tag whose values (count x type size) cannot fit in the file is
+/// refused, so a forged count cannot make the crate reserve memory for it.
+/// BigTIFF is left to the crate's own limits.
+fn check_first_ifd(bytes: &[u8]) -> Result<(), String> {
+    let little = bytes.starts_with(b"II*\0");
+    if !little && !bytes.starts_with(b"MM\0*") {
+        return Ok(());
+    }
+    let u16_at = |at: usize| -> Option<u64> {
+        let b: [u8; 2] = bytes.get(at..at + 2)?.try_into().ok()?;
+        Some(u64::from(if little {
+            u16::from_le_bytes(b)
+        } else {
+            u16::from_be_bytes(b)
+        }))
+    };
+    let u32_at = |at: usize| -> Option<u64> {
+        let b: [u8; 4] = bytes.get(at..at + 4)?.try_into().ok()?;
+        Some(u64::from(if little {
+            u32::from_le_bytes(b)
+        } else {
+            u32::from_be_bytes(b)
+        }))
+    };
+    let len = bytes.len() as u64;
+    let Some(ifd) = u32_at(4) else {
+        return Ok(());
+    };
+    let Some(entries) = usize::try_from(ifd).ok().and_then(u16_at) else {
+        return Ok(());
+    };
+    for i in 0..entries {
+        let at = ifd + 2 + 12 * i;
+        let (Some(tag), Some(kind), Some(count)) = (
+            usize::try_from(at).ok().and_then(u16_at),
+            usize::try_from(at + 2).ok().and_then(u16_at),
+            usize::try_from(at + 4).ok().and_then(u32_at),
+        ) else {
+            return Ok(()); // truncated: the crate says so
+        };
+        let size: u64 = match kind {
+            3 | 8 => 2,
+            4 | 9 | 11 | 13 => 4,
+            5 | 10 | 12 | 16 | 17 | 18 => 8,
+            _ => 1,
+        };
+        let need = count.saturating_mul(size);
+        if need > len {
+            return Err(format!(
+                "tag {tag} holds {count} values ({need} bytes), more than the file's {len} bytes"
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn sample_kind(r: &DecodingResult) -> &'static str {
