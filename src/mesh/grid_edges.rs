@@ -102,7 +102,7 @@ pub fn grid_spacing(view: &RangeView, mesh: &TriMesh, k: usize) -> Option<Vec<f6
             for v in [a, b] {
                 if rim[v] {
                     let s = slot[v] as usize;
-                    insert_smallest(&mut best[s][..k], len);
+                    super::spacing::insert_sorted(&mut best[s][..k], len);
                     seen[s] = seen[s].saturating_add(1);
                 }
             }
@@ -117,20 +117,6 @@ pub fn grid_spacing(view: &RangeView, mesh: &TriMesh, k: usize) -> Option<Vec<f6
         };
     }
     Some(spacing)
-}
-
-/// Keeps the smallest values of `slots` (ascending) with `value` offered.
-fn insert_smallest(slots: &mut [f64], value: f64) {
-    let last = slots.len() - 1;
-    if value >= slots[last] {
-        return;
-    }
-    let mut i = last;
-    while i > 0 && slots[i - 1] > value {
-        slots[i] = slots[i - 1];
-        i -= 1;
-    }
-    slots[i] = value;
 }
 
 /// The median of the finite values of `h` as [`super::spacing::median`]

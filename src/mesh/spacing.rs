@@ -383,7 +383,8 @@ pub fn length_2d(a: [f64; 2], b: [f64; 2]) -> f64 {
     (dx * dx + dy * dy).sqrt()
 }
 
-fn insert_sorted(slots: &mut [f64], value: f64) {
+/// Keeps the smallest values of `slots` (ascending) with `value` offered.
+pub(super) fn insert_sorted(slots: &mut [f64], value: f64) {
     let last = slots.len() - 1;
     if value >= slots[last] {
         return;
