@@ -477,3 +477,133 @@ fn an_input_is_never_overwritten_and_a_failure_leaves_no_file() {
     run_ok(&["detect", &input, s(&second), "--fill", s(&outdir)]);
     assert_eq!(common::files_in(&outdir), ["scene.png", "second.png"]);
 }
+
+/// Every channel of every part of an EXR file: (part, channel name, samples as
+/// f64, sample type name).
+fn exr_channels(bytes: &[u8]) -> Vec<(usize, String, Vec<f64>, &'static str)> {
+    use exr::prelude::*;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .all_layers()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .unwrap();
+    let mut out = Vec::new();
+    for (k, layer) in image.layer_data.iter().enumerate() {
+        for c in &layer.channel_data.list {
+            let (v, t): (Vec<f64>, _) = match &c.sample_data {
+                FlatSamples::F16(s) => (s.iter().map(|x| f64::from(x.to_f32())).collect(), "f16"),
+                FlatSamples::F32(s) => (s.iter().map(|&x| f64::from(x)).collect(), "f32"),
+                FlatSamples::U32(s) => (s.iter().map(|&x| f64::from(x)).collect(), "u32"),
+            };
+            out.push((k, c.name.to_string(), v, t));
+        }
+    }
+    out
+}
+
+#[test]
+fn an_exr_input_is_written_back_as_exr_with_its_other_channels() {
+    use exr::prelude::*;
+    let dir = tempdir();
+    let (raw, _) = scene();
+    let mut args = SCENE_K.to_vec();
+    args.extend(["--profile", "paper", "--threshold", "-1"]);
+    let reference = dir.path().join("ref.png");
+    fill(&scene_png(dir.path()), &reference, &args);
+    let expected = png(&reference);
+    let n = raw.len();
+    let metres: Vec<f32> = raw.iter().map(|&r| f32::from(r) / 1000.0).collect();
+    let green: Vec<f32> = (0..n).map(|i| i as f32 * 0.25).collect();
+    let ids: Vec<u32> = (0..n as u32).map(|i| i * 7 + 1).collect();
+    let write_exr = |layers: Vec<Layer<AnyChannels<FlatSamples>>>| {
+        let image = Image::from_layers(
+            ImageAttributes::new(IntegerBounds::from_dimensions((160, 120))),
+            SmallVec::from_vec(layers),
+        );
+        let mut out = std::io::Cursor::new(Vec::new());
+        image.write().to_buffered(&mut out).unwrap();
+        out.into_inner()
+    };
+    let layer = |name: &str, channels: Vec<AnyChannel<FlatSamples>>| {
+        Layer::new(
+            (160, 120),
+            LayerAttributes::named(name),
+            Encoding::SMALL_LOSSLESS,
+            AnyChannels::sort(SmallVec::from_vec(channels)),
+        )
+    };
+    // One part: a half depth channel beside a float and a uint channel.
+    let half = write_exr(vec![layer(
+        "main",
+        vec![
+            AnyChannel::new("G", FlatSamples::F32(green.clone())),
+            AnyChannel::new("R", FlatSamples::U32(ids.clone())),
+            AnyChannel::new(
+                "Z",
+                FlatSamples::F16(metres.iter().map(|&m| f16::from_f32(m)).collect()),
+            ),
+        ],
+    )]);
+    // Two parts: colour first, float depth in the second.
+    let parts = write_exr(vec![
+        layer(
+            "colour",
+            vec![AnyChannel::new("Y", FlatSamples::F32(green.clone()))],
+        ),
+        layer(
+            "depth",
+            vec![AnyChannel::new("Z", FlatSamples::F32(metres.clone()))],
+        ),
+    ]);
+    for (name, bytes, depth_part, tol) in
+        [("half.exr", half, 0, 4e-3), ("parts.exr", parts, 1, 1.5e-3)]
+    {
+        let input = write(dir.path(), name, &bytes);
+        let out = dir.path().join(format!("filled-{name}"));
+        let mut a = args.clone();
+        if depth_part == 1 {
+            a.extend(["--channel", "Z"]);
+        }
+        let (written, report) = fill(s(&input), &out, &a);
+        assert_eq!(
+            report["views"][0]["depth_image"]["format"], "exr",
+            "{report}"
+        );
+        let before = exr_channels(&bytes);
+        let after = exr_channels(&written);
+        assert_eq!(
+            before.iter().map(|c| (c.0, &c.1, c.3)).collect::<Vec<_>>(),
+            after.iter().map(|c| (c.0, &c.1, c.3)).collect::<Vec<_>>(),
+            "{name}: the same parts, channels and sample types"
+        );
+        let mut changed = 0;
+        for (b, a) in before.iter().zip(&after) {
+            if !(b.0 == depth_part && b.1 == "Z") {
+                assert_eq!(b.2, a.2, "{name}: channel {} kept", b.1);
+                continue;
+            }
+            for (i, &r) in raw.iter().enumerate() {
+                if r != 0 {
+                    assert_eq!(a.2[i].to_bits(), b.2[i].to_bits(), "{name} pixel {i}");
+                    continue;
+                }
+                let want = f64::from(u16s(&expected)[i]) / 1000.0;
+                if want > 0.0 {
+                    assert!(
+                        (a.2[i] - want).abs() < tol,
+                        "{name} {i}: {} vs {want}",
+                        a.2[i]
+                    );
+                    changed += 1;
+                } else {
+                    assert_eq!(a.2[i], 0.0, "{name} {i}: kept invalid");
+                }
+            }
+        }
+        assert!(changed > 100, "{name}: {changed}");
+        assert_eq!(report["views"][0]["fill"]["filled"], changed, "{name}");
+    }
+}

@@ -253,6 +253,14 @@ pub enum Layout {
         part: usize,
         /// Channel name.
         channel: String,
+        /// The channel's sample type as stored (`half`, `float`, `uint`); the
+        /// samples are read as `float64`.
+        stored: &'static str,
+        /// The file as read: a repaired image is this file with the depth
+        /// channel's filled pixels replaced (every other part, channel and
+        /// attribute kept).
+        #[serde(skip)]
+        file: std::sync::Arc<[u8]>,
     },
 }
 
@@ -404,7 +412,9 @@ impl DepthSource {
 
     /// Encodes `samples` (of this image's size and sample type) in the input's
     /// own format and layout: 16-bit PNG, PGM (byte order and plain/raw as read,
-    /// the same maxval), TIFF (same sample type), `.npy` (same dtype and order).
+    /// the same maxval), TIFF (same sample type), `.npy` (same dtype and order),
+    /// EXR (the file read, with the depth channel's changed samples replaced in
+    /// its own sample type: [`super::exr::encode_repaired`]).
     pub fn encode(&self, samples: Samples) -> Result<Vec<u8>, String> {
         let image = DepthImage {
             width: self.image.width,
@@ -421,7 +431,19 @@ impl DepthSource {
             (Layout::Pgm { .. }, _) => super::pgm::encode(&image, &self.layout),
             (Layout::Tiff, _) => super::tiff::encode(&image),
             (Layout::Npy { .. }, _) => super::npy::encode(&image, &self.layout),
-            (Layout::Exr { .. }, _) => Err("writing EXR depth maps is not supported yet".into()),
+            (
+                Layout::Exr {
+                    part,
+                    channel,
+                    file,
+                    ..
+                },
+                Samples::F64(s),
+            ) => match &self.image.samples {
+                Samples::F64(read) => super::exr::encode_repaired(file, *part, channel, read, s),
+                _ => Err("the EXR samples were not read as float64".into()),
+            },
+            (Layout::Exr { .. }, _) => Err("EXR depth samples are float64 once read".into()),
             (Layout::Png, _) => Err("a PNG depth image holds 16-bit samples".into()),
         }
     }

@@ -72,6 +72,11 @@ pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<Rang
         _ => return Err(err(format!("data window {w}x{h} is too large"))),
     };
     let channel = desc.name.to_string();
+    let stored = match desc.sample_type {
+        SampleType::F16 => "half",
+        SampleType::F32 => "float",
+        SampleType::U32 => "uint",
+    };
     let depth = decode(reader, choice, w, h)
         .map_err(|e| err(format!("bad pixel data: {}", one_line(e))))?;
     let image = DepthImage {
@@ -82,6 +87,8 @@ pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<Rang
     let layout = Layout::Exr {
         part: choice.part,
         channel,
+        stored,
+        file: std::sync::Arc::from(bytes),
     };
     depth::to_view(name, InputKind::Exr, image, layout, params)
 }
@@ -251,6 +258,101 @@ fn decode(
         Ok(())
     })?;
     Ok(depth)
+}
+
+/// The EXR file `original` with the depth channel (`channel` of part `part`)
+/// rewritten where `repaired` differs from `as_read` (both `float64`, row-major,
+/// as [`read`] decoded them): each changed value is stored in the channel's own
+/// sample type (rounded for `uint`; a value the type cannot hold as a positive
+/// finite sample is left out), every other sample of every channel and part is
+/// kept as stored, and so are the attributes, compression, tiling and line
+/// order. Deep and multi-resolution files are refused.
+pub fn encode_repaired(
+    original: &[u8],
+    part: usize,
+    channel: &str,
+    as_read: &[f64],
+    repaired: &[f64],
+) -> Result<Vec<u8>, String> {
+    use ::exr::image::FlatSamples;
+    use ::exr::meta::BlockDescription;
+    use ::exr::meta::attribute::LevelMode;
+    use ::exr::prelude::traits::*;
+    let headers = ::exr::block::read(Cursor::new(original), false)
+        .map_err(|e| format!("cannot read the EXR input again: {}", one_line(e)))?
+        .headers()
+        .to_vec();
+    if headers.iter().any(|h| h.deep) {
+        return Err("cannot rewrite an EXR file with deep parts".into());
+    }
+    if headers.iter().any(
+        |h| matches!(h.blocks, BlockDescription::Tiles(t) if t.level_mode != LevelMode::Singular),
+    ) {
+        return Err("cannot rewrite a mip-mapped or rip-mapped EXR file".into());
+    }
+    let mut image = ::exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .all_layers()
+        .all_attributes()
+        .non_parallel()
+        .from_buffered(Cursor::new(original))
+        .map_err(|e| format!("cannot read the EXR input again: {}", one_line(e)))?;
+    let layer = image
+        .layer_data
+        .get_mut(part)
+        .ok_or_else(|| format!("the EXR input has no part {part}"))?;
+    let samples = layer
+        .channel_data
+        .list
+        .iter_mut()
+        .find(|c| c.name == *channel)
+        .map(|c| &mut c.sample_data)
+        .ok_or_else(|| format!("part {part} of the EXR input has no channel {channel}"))?;
+    let n = match samples {
+        FlatSamples::F16(s) => s.len(),
+        FlatSamples::F32(s) => s.len(),
+        FlatSamples::U32(s) => s.len(),
+    };
+    if n != as_read.len() || n != repaired.len() {
+        return Err(format!(
+            "channel {channel} holds {n} samples, the repaired image {}",
+            repaired.len()
+        ));
+    }
+    for (i, (&r, &a)) in repaired.iter().zip(as_read).enumerate() {
+        if r.to_bits() == a.to_bits() || !(r.is_finite() && r > 0.0) {
+            continue;
+        }
+        match samples {
+            FlatSamples::F16(s) => {
+                let h = f16::from_f64(r);
+                if h.to_f32().is_finite() && h.to_f32() > 0.0 {
+                    s[i] = h;
+                }
+            }
+            FlatSamples::F32(s) => {
+                let f = r as f32;
+                if f.is_finite() && f > 0.0 {
+                    s[i] = f;
+                }
+            }
+            FlatSamples::U32(s) => {
+                let u = r.round();
+                if (1.0..=f64::from(u32::MAX)).contains(&u) {
+                    s[i] = u as u32;
+                }
+            }
+        }
+    }
+    let mut out = Cursor::new(Vec::new());
+    image
+        .write()
+        .non_parallel()
+        .to_buffered(&mut out)
+        .map_err(|e| format!("cannot encode the EXR file: {}", one_line(e)))?;
+    Ok(out.into_inner())
 }
 
 #[cfg(test)]
