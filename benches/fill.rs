@@ -14,8 +14,13 @@
 //! * OpenCV Telea: not in Rust; with `FILL_DUMP=DIR` the measured depth, truth and
 //!   labels of every scene are written as `.npy` for `benches/fill_telea.py`.
 //!
+//! * `lacuna fill, true classes`: the selective fill with each hole's class
+//!   taken from the labels (what the fill does without the classifier's errors).
+//!
 //! Measures, over the non-border regions of the labels: MAE and RMSE (mm) of the
-//! filled pixels inside artifact regions, the share of artifact pixels filled,
+//! filled pixels inside artifact regions, the MAE on the pixels lacuna's
+//! selective fill filled (the same pixels for every method), the share of filled
+//! pixels more than 10 cm off, the share of artifact pixels filled,
 //! the share of opening pixels (without a measurement) wrongly filled, and the
 //! CPU milliseconds per frame of the fill alone (and of `detect`, for scale).
 //!
@@ -23,12 +28,24 @@
 
 use lacuna::config::Config;
 use lacuna::cpu_time::ThreadTime;
+use lacuna::evidence::camera::DepthMap;
+use lacuna::evidence::icp;
 use lacuna::fill::{self, Region};
 use lacuna::io::read_views_from_bytes;
 use lacuna::outcome::{Class, ViewOutcome};
+use lacuna::pose::Pose;
 use lacuna::stages::process_view;
 use lacuna::synth::scene::random_scene;
 use lacuna::synth::{scene_files, scene_name};
+
+/// The methods scored on both the synthetic and the real frames, in table order.
+const METHODS: [&str; 5] = [
+    "lacuna selective",
+    "same fill, every hole",
+    "nearest neighbour",
+    "farthest neighbour",
+    "IP-Basic-style",
+];
 
 const W: u32 = 640;
 const H: u32 = 480;
@@ -56,15 +73,14 @@ fn with_values(measured: &[f64], values: &[(u32, f64)]) -> Vec<f64> {
     out
 }
 
-/// The same interpolation on every hole (openings and unclassified too).
-fn every_hole(o: &ViewOutcome, measured: &[f64]) -> Vec<(u32, f64)> {
+/// Every hole of the view as a region to repair (openings and unclassified too).
+fn all_regions(o: &ViewOutcome) -> Vec<Region> {
     let grid = o.view.grid.as_ref().expect("organized");
     let px = |i: &u32| {
         let p = grid.pixels[*i as usize];
         [f64::from(p[0]), f64::from(p[1])]
     };
-    let regions: Vec<Region> = o
-        .holes
+    o.holes
         .iter()
         .map(|h| Region {
             hole: Some(h.hole.id),
@@ -75,7 +91,27 @@ fn every_hole(o: &ViewOutcome, measured: &[f64]) -> Vec<(u32, f64)> {
             continuity: h.features.get("continuity"),
             repair: true,
         })
-        .collect();
+        .collect()
+}
+
+/// The same interpolation on every hole (openings and unclassified too).
+fn every_hole(o: &ViewOutcome, measured: &[f64]) -> Vec<(u32, f64)> {
+    fill::fill(measured, W, H, &all_regions(o)).values
+}
+
+/// lacuna's fill with the true classes: each hole is filled when most of the
+/// pixels it fills alone are labelled artifact (the fill without the
+/// classifier's mistakes).
+fn true_classes(o: &ViewOutcome, measured: &[f64], labels: &Labels) -> Vec<(u32, f64)> {
+    let mut regions = all_regions(o);
+    for region in regions.iter_mut() {
+        let alone = fill::fill(measured, W, H, std::slice::from_ref(region)).values;
+        let artifact = alone
+            .iter()
+            .filter(|(i, _)| labels.kind[*i as usize] == Kind::Artifact)
+            .count();
+        region.repair = 2 * artifact > alone.len();
+    }
     fill::fill(measured, W, H, &regions).values
 }
 
@@ -210,11 +246,25 @@ struct Score {
     artifact_pixels: usize,
     opening_filled: usize,
     opening_pixels: usize,
+    /// Filled artifact pixels more than 10 cm off.
+    gross: usize,
+    /// Absolute error (mm) and count on the artifact pixels lacuna's selective
+    /// fill filled (the same pixels for every method).
+    common_abs_mm: f64,
+    common: usize,
     ms: Vec<f64>,
 }
 
 impl Score {
-    fn add(&mut self, filled: &[f64], measured: &[f64], truth: &[f64], labels: &Labels, ms: f64) {
+    fn add(
+        &mut self,
+        filled: &[f64],
+        measured: &[f64],
+        truth: &[f64],
+        labels: &Labels,
+        lacuna: &[f64],
+        ms: f64,
+    ) {
         self.ms.push(ms);
         for i in 0..filled.len() {
             if measured[i].is_finite() {
@@ -228,6 +278,13 @@ impl Score {
                         self.abs_mm += e.abs();
                         self.sq_mm += e * e;
                         self.filled += 1;
+                        if e.abs() > 100.0 {
+                            self.gross += 1;
+                        }
+                        if lacuna[i].is_finite() {
+                            self.common_abs_mm += e.abs();
+                            self.common += 1;
+                        }
                     }
                 }
                 Kind::Opening => {
@@ -253,6 +310,55 @@ struct Labels {
     kind: Vec<Kind>,
 }
 
+/// Depths as float32, 0 where none.
+fn as_f32(v: &[f64]) -> Vec<f32> {
+    v.iter()
+        .map(|&z| if z.is_finite() { z as f32 } else { 0.0 })
+        .collect()
+}
+
+/// 1 where `filled` holds a depth the measurement did not, else 0.
+fn filled_mask(filled: &[f64], measured: &[f64]) -> Vec<f32> {
+    filled
+        .iter()
+        .zip(measured)
+        .map(|(f, m)| f32::from(u8::from(f.is_finite() && !m.is_finite())))
+        .collect()
+}
+
+/// Writes `DIR/NAME.{measured,truth,labels,selective,selective-mask}.npy`
+/// (float32, W x H) for `benches/fill_telea.py`: the measured depth, the
+/// reference, the label codes, lacuna's fill and where it filled.
+fn dump_npy(
+    dir: &std::path::Path,
+    name: &str,
+    measured: &[f64],
+    truth: &[f64],
+    labels: Vec<f32>,
+    lacuna: &[f64],
+) {
+    std::fs::create_dir_all(dir).expect("dump folder");
+    for (what, data) in [
+        ("measured", as_f32(measured)),
+        ("truth", as_f32(truth)),
+        ("labels", labels),
+        ("selective", as_f32(lacuna)),
+        ("selective-mask", filled_mask(lacuna, measured)),
+    ] {
+        let image = lacuna::io::depth::DepthImage {
+            width: W,
+            height: H,
+            samples: lacuna::io::depth::Samples::F32(data),
+        };
+        let layout = lacuna::io::depth::Layout::Npy {
+            descr: "<f4".into(),
+            fortran_order: false,
+        };
+        let bytes = lacuna::io::npy::encode(&image, &layout).expect("encodes");
+        std::fs::write(dir.join(format!("{name}.{what}.npy")), bytes).expect("dump");
+    }
+}
+
 fn median(v: &[f64]) -> f64 {
     let mut v = v.to_vec();
     v.sort_by(f64::total_cmp);
@@ -260,6 +366,16 @@ fn median(v: &[f64]) -> f64 {
 }
 
 fn main() {
+    let only = std::env::var("FILL_ONLY").unwrap_or_default();
+    if only != "real" {
+        synth_bench();
+    }
+    if only != "synth" {
+        real_bench();
+    }
+}
+
+fn synth_bench() {
     let n: u64 = std::env::var("FILL_SCENES")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -267,13 +383,8 @@ fn main() {
     let dump = std::env::var("FILL_DUMP")
         .ok()
         .map(std::path::PathBuf::from);
-    let names = [
-        "lacuna selective",
-        "same fill, every hole",
-        "nearest neighbour",
-        "farthest neighbour",
-        "IP-Basic-style",
-    ];
+    let mut names = METHODS.to_vec();
+    names.push("lacuna fill, true classes");
     let mut scores = vec![Score::default(); names.len()];
     let mut detect_ms = Vec::new();
     let config = Config::default();
@@ -312,7 +423,7 @@ fn main() {
             let out = f();
             (out, t.elapsed() * 1000.0)
         };
-        let runs: [(Vec<f64>, f64); 5] = [
+        let runs: [(Vec<f64>, f64); 6] = [
             timed(&|| {
                 let f = fill::fill_view(&o, &config.fill).expect("organized");
                 with_values(&measured, &f.values)
@@ -321,17 +432,12 @@ fn main() {
             timed(&|| neighbour_fill(&measured, false)),
             timed(&|| neighbour_fill(&measured, true)),
             timed(&|| ip_basic(&measured)),
+            timed(&|| with_values(&measured, &true_classes(&o, &measured, &labels))),
         ];
         for (s, (filled, ms)) in scores.iter_mut().zip(&runs) {
-            s.add(filled, &measured, &truth, &labels, *ms);
+            s.add(filled, &measured, &truth, &labels, &runs[0].0, *ms);
         }
         if let Some(dir) = &dump {
-            std::fs::create_dir_all(dir).expect("dump folder");
-            let raw = |v: &[f64]| {
-                v.iter()
-                    .map(|&z| if z.is_finite() { z as f32 } else { 0.0 })
-                    .collect::<Vec<f32>>()
-            };
             let code: Vec<f32> = labels
                 .kind
                 .iter()
@@ -341,25 +447,7 @@ fn main() {
                     Kind::Opening => 2.0,
                 })
                 .collect();
-            let selective: Vec<f32> = raw(&runs[0].0);
-            for (what, data) in [
-                ("measured", raw(&measured)),
-                ("truth", raw(&truth)),
-                ("labels", code),
-                ("selective", selective),
-            ] {
-                let image = lacuna::io::depth::DepthImage {
-                    width: W,
-                    height: H,
-                    samples: lacuna::io::depth::Samples::F32(data),
-                };
-                let layout = lacuna::io::depth::Layout::Npy {
-                    descr: "<f4".into(),
-                    fortran_order: false,
-                };
-                let bytes = lacuna::io::npy::encode(&image, &layout).expect("encodes");
-                std::fs::write(dir.join(format!("{name}.{what}.npy")), bytes).expect("dump");
-            }
+            dump_npy(dir, &name, &measured, &truth, code, &runs[0].0);
         }
     }
     println!(
@@ -369,18 +457,259 @@ fn main() {
     );
     println!();
     println!(
-        "| method | MAE mm | RMSE mm | artifact pixels filled | opening pixels filled | fill ms/frame (median CPU) |"
+        "| method | MAE mm | RMSE mm | MAE mm, lacuna's pixels | filled > 10 cm off | artifact pixels filled | opening pixels filled | fill ms/frame (median CPU) |"
     );
-    println!("| --- | ---: | ---: | ---: | ---: | ---: |");
+    println!("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
     for (name, s) in names.iter().zip(&scores) {
         let f = s.filled.max(1) as f64;
         println!(
-            "| {name} | {:.1} | {:.1} | {:.1} % | {:.1} % | {:.1} |",
+            "| {name} | {:.1} | {:.1} | {:.1} | {:.1} % | {:.1} % | {:.1} % | {:.1} |",
             s.abs_mm / f,
             (s.sq_mm / f).sqrt(),
+            s.common_abs_mm / s.common.max(1) as f64,
+            100.0 * s.gross as f64 / f,
             100.0 * s.filled as f64 / s.artifact_pixels.max(1) as f64,
             100.0 * s.opening_filled as f64 / s.opening_pixels.max(1) as f64,
             median(&s.ms)
         );
+    }
+}
+
+/// A neighbour frame's measured points rendered into the frame's pixels: the
+/// nearest depth per pixel (z-buffer), each point splatted to the 2 x 2 pixels
+/// around its projection (NaN: nothing rendered).
+fn render_into(map: &DepthMap, neighbour: &DepthMap, to_map: &Pose) -> Vec<f64> {
+    let (w, h) = (map.width as usize, map.height as usize);
+    let mut z = vec![f64::INFINITY; w * h];
+    for p in neighbour.points.iter().filter(|p| !p[0].is_nan()) {
+        let Some((px, d)) = map.camera.project(to_map.apply(*p)) else {
+            continue;
+        };
+        let (u0, v0) = (px[0].floor(), px[1].floor());
+        for (du, dv) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+            let (u, v) = (u0 + du, v0 + dv);
+            if u >= 0.0 && v >= 0.0 && (u as usize) < w && (v as usize) < h {
+                let i = v as usize * w + u as usize;
+                z[i] = z[i].min(d);
+            }
+        }
+    }
+    z.iter()
+        .map(|&d| if d.is_finite() { d } else { f64::NAN })
+        .collect()
+}
+
+/// The measured reference of a frame's invalid pixels from its rendered
+/// neighbours: the nearest rendered depth that at least one other neighbour
+/// confirms within `tol(z)`, averaged with those that confirm it (NaN: no
+/// reference).
+fn reference(measured: &[f64], rendered: &[Vec<f64>], tol: &dyn Fn(f64) -> f64) -> Vec<f64> {
+    let mut out = vec![f64::NAN; measured.len()];
+    let mut zs = Vec::new();
+    for i in 0..measured.len() {
+        if measured[i].is_finite() {
+            continue;
+        }
+        zs.clear();
+        zs.extend(rendered.iter().map(|r| r[i]).filter(|z| z.is_finite()));
+        zs.sort_by(f64::total_cmp);
+        for (k, &z0) in zs.iter().enumerate() {
+            let agree: Vec<f64> = zs[k..]
+                .iter()
+                .copied()
+                .filter(|z| (z - z0).abs() <= tol(z0))
+                .collect();
+            if agree.len() >= 2 {
+                out[i] = agree.iter().sum::<f64>() / agree.len() as f64;
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// Errors of one method against the real reference.
+#[derive(Default, Clone)]
+struct RealScore {
+    abs_mm: f64,
+    sq_mm: f64,
+    filled: usize,
+    common_abs_mm: f64,
+    common: usize,
+}
+
+impl RealScore {
+    fn add(&mut self, filled: &[f64], measured: &[f64], refd: &[f64], lacuna: &[f64]) {
+        for i in 0..filled.len() {
+            if measured[i].is_finite() || !refd[i].is_finite() || !filled[i].is_finite() {
+                continue;
+            }
+            let e = (filled[i] - refd[i]) * 1000.0;
+            self.abs_mm += e.abs();
+            self.sq_mm += e * e;
+            self.filled += 1;
+            if lacuna[i].is_finite() {
+                self.common_abs_mm += e.abs();
+                self.common += 1;
+            }
+        }
+    }
+}
+
+/// The real-frame reference (issue 12, item 5): every 7-Scenes frame of
+/// `FILL_REAL` (default the shared multiview folder; skipped when missing) with
+/// its neighbours at +-10 and +-20 frames reprojected into it (dataset pose
+/// refined by the evidence module's ICP), the reference depth of its invalid
+/// pixels from them ([`reference`]), and every method's error there; frames
+/// 150-174 and the held-out 175-199 reported apart.
+fn real_bench() {
+    let dir =
+        std::path::PathBuf::from(std::env::var("FILL_REAL").unwrap_or_else(|_| {
+            "/work/shared/data/real/multiview/7scenes_tsdf_fusion/frames".into()
+        }));
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        println!(
+            "\n(no real frames at {}: real-frame reference skipped)",
+            dir.display()
+        );
+        return;
+    };
+    let mut frames: Vec<std::path::PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.to_string_lossy().ends_with(".depth.png"))
+        .collect();
+    frames.sort();
+    let mut config = Config::default();
+    config.read.sensor = Some(lacuna::io::depth::Sensor::SevenScenes);
+    config.read.intrinsics = Some(
+        dir.parent()
+            .expect("frames folder")
+            .join("camera-intrinsics.txt")
+            .display()
+            .to_string(),
+    );
+    config.read.load_intrinsics().expect("intrinsics");
+    let dump = std::env::var("FILL_DUMP_REAL")
+        .ok()
+        .map(std::path::PathBuf::from);
+    let ev = lacuna::evidence::Params::default();
+    let tol = |z: f64| ev.noise_sigmas * ev.noise_quadratic * z * z + ev.relative_tolerance * z;
+    let pose_of = |p: &std::path::Path| {
+        let s = p.to_string_lossy().replace(".depth.png", ".pose.txt");
+        lacuna::io::poses::read_matrix_file(std::path::Path::new(&s)).expect("pose")
+    };
+    let read = |p: &std::path::Path| {
+        lacuna::io::read_views(&lacuna::io::Input::Path(p.to_path_buf()), &config.read)
+            .expect("reads")
+            .remove(0)
+    };
+    let names = METHODS;
+    // [split][method]; split 0: frames 150-174, 1: held-out 175-199
+    let mut scores = vec![vec![RealScore::default(); names.len()]; 2];
+    let mut invalid = [0usize; 2];
+    let mut referenced = [0usize; 2];
+    let number = |p: &std::path::Path| -> usize {
+        let n = p.file_name().unwrap().to_string_lossy();
+        n.trim_start_matches("frame-")[..6]
+            .parse()
+            .expect("frame number")
+    };
+    for (i, path) in frames.iter().enumerate() {
+        let split = usize::from(number(path) >= 175);
+        let view = read(path);
+        let map = DepthMap::from_view(&view).expect("organized");
+        let measured: Vec<f64> = map.depth.clone();
+        let o = process_view(view, &config).expect("detects");
+        let pose_i = pose_of(path);
+        let mut rendered = Vec::new();
+        for j in [
+            i.checked_sub(20),
+            i.checked_sub(10),
+            Some(i + 10),
+            Some(i + 20),
+        ]
+        .into_iter()
+        .flatten()
+        .filter(|&j| j < frames.len())
+        {
+            let nmap = DepthMap::from_view(&read(&frames[j])).expect("organized");
+            let init = pose_of(&frames[j]).inverse().compose(&pose_i);
+            let refined = icp::refine(&map, &nmap, init, ev.icp_iterations, ev.icp_stride, &tol);
+            rendered.push(render_into(&map, &nmap, &refined.pose.inverse()));
+        }
+        let refd = reference(&measured, &rendered, &tol);
+        invalid[split] += measured.iter().filter(|z| !z.is_finite()).count();
+        referenced[split] += refd.iter().filter(|z| z.is_finite()).count();
+        let lacuna = {
+            let f = fill::fill_view(&o, &config.fill).expect("organized");
+            with_values(&measured, &f.values)
+        };
+        let runs = [
+            lacuna.clone(),
+            with_values(&measured, &every_hole(&o, &measured)),
+            neighbour_fill(&measured, false),
+            neighbour_fill(&measured, true),
+            ip_basic(&measured),
+        ];
+        for (s, filled) in scores[split].iter_mut().zip(&runs) {
+            s.add(filled, &measured, &refd, &lacuna);
+        }
+        eprintln!(
+            "{}: {} invalid, {} with a reference, lacuna filled {} of them",
+            path.display(),
+            measured.iter().filter(|z| !z.is_finite()).count(),
+            refd.iter().filter(|z| z.is_finite()).count(),
+            (0..measured.len())
+                .filter(|&k| refd[k].is_finite()
+                    && lacuna[k].is_finite()
+                    && !measured[k].is_finite())
+                .count()
+        );
+        if let Some(d) = &dump {
+            let name = path
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .replace(".depth.png", "");
+            // labels: 1 where a reference exists (scored like artifact pixels)
+            let labels = refd
+                .iter()
+                .map(|z| f32::from(u8::from(z.is_finite())))
+                .collect();
+            dump_npy(d, &name, &measured, &refd, labels, &lacuna);
+        }
+    }
+    println!();
+    println!(
+        "{} real 7-Scenes frames; reference: neighbours +-10, +-20 frames (ICP-refined poses), nearest depth confirmed by two",
+        frames.len()
+    );
+    for (split, label) in ["frames 150-174", "held-out frames 175-199"]
+        .iter()
+        .enumerate()
+    {
+        println!();
+        println!(
+            "{label}: {} invalid pixels, {} ({:.1} %) with a reference",
+            invalid[split],
+            referenced[split],
+            100.0 * referenced[split] as f64 / invalid[split].max(1) as f64
+        );
+        println!();
+        println!(
+            "| method | MAE mm | RMSE mm | referenced pixels filled | MAE mm, lacuna's pixels |"
+        );
+        println!("| --- | ---: | ---: | ---: | ---: |");
+        for (name, s) in names.iter().zip(&scores[split]) {
+            let f = s.filled.max(1) as f64;
+            println!(
+                "| {name} | {:.1} | {:.1} | {:.1} % | {:.1} |",
+                s.abs_mm / f,
+                (s.sq_mm / f).sqrt(),
+                100.0 * s.filled as f64 / referenced[split].max(1) as f64,
+                s.common_abs_mm / s.common.max(1) as f64
+            );
+        }
     }
 }

@@ -7,9 +7,11 @@
 
 Reads each scene's measured depth, true depth and labels (1 artifact, 2 opening,
 0 else; non-border regions only) written by benches/fill.rs, inpaints every
-invalid pixel with cv2.inpaint(..., 5, cv2.INPAINT_TELEA) on the float32 depth,
+invalid pixel with cv2.inpaint(..., 5, cv2.INPAINT_TELEA) on the float32 depth
+in millimetres (in metres cv2's Telea is far off),
 and prints the same row as the Rust benchmark: MAE and RMSE (mm) over the
-filled artifact pixels, the shares of artifact and opening pixels filled, and
+filled artifact pixels, the MAE on the pixels lacuna filled, the share of
+filled pixels more than 10 cm off, the shares of artifact and opening pixels filled, and
 the median CPU milliseconds per frame.
 """
 import glob
@@ -22,7 +24,8 @@ import numpy as np
 
 
 def main(folder):
-    abs_mm = sq_mm = 0.0
+    abs_mm = sq_mm = common_abs = 0.0
+    common_n = gross = 0
     filled = artifacts = opening_filled = openings = 0
     ms = []
     scenes = sorted(glob.glob(os.path.join(folder, "*.measured.npy")))
@@ -33,12 +36,19 @@ def main(folder):
         labels = np.load(stem + ".labels.npy")
         mask = (measured <= 0).astype(np.uint8)
         t = time.process_time()
-        out = cv2.inpaint(measured, mask, 5, cv2.INPAINT_TELEA)
+        # In millimetres: on float32 metres cv2's Telea returns values far off
+        # the rim (0.3-5.5 m inside a hole on a 1.47 m surface, cv2 5.1.0).
+        out = cv2.inpaint(measured * 1000.0, mask, 5, cv2.INPAINT_TELEA) / 1000.0
         ms.append((time.process_time() - t) * 1000.0)
         hole = mask.astype(bool)
         art = hole & (labels == 1) & (truth > 0)
         got = art & (out > 0)
         e = (out[got].astype(np.float64) - truth[got]) * 1000.0
+        common = got & (np.load(stem + ".selective-mask.npy") > 0)
+        ec = (out[common].astype(np.float64) - truth[common]) * 1000.0
+        common_abs += np.abs(ec).sum()
+        common_n += int(common.sum())
+        gross += int((np.abs(e) > 100.0).sum())
         abs_mm += np.abs(e).sum()
         sq_mm += (e * e).sum()
         filled += int(got.sum())
@@ -48,10 +58,12 @@ def main(folder):
         opening_filled += int((op & (out > 0)).sum())
     f = max(filled, 1)
     print(
-        "| OpenCV Telea (r = 5) | %.1f | %.1f | %.1f %% | %.1f %% | %.1f |"
+        "| OpenCV Telea (r = 5) | %.1f | %.1f | %.1f | %.1f %% | %.1f %% | %.1f %% | %.1f |"
         % (
             abs_mm / f,
             (sq_mm / f) ** 0.5,
+            common_abs / max(common_n, 1),
+            100.0 * gross / f,
             100.0 * filled / max(artifacts, 1),
             100.0 * opening_filled / max(openings, 1),
             float(np.median(ms)) if ms else float("nan"),

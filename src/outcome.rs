@@ -277,4 +277,36 @@ pub struct ViewOutcome {
     pub timings: ViewTimings,
     /// What `--fill` did (`None`: no repair asked for).
     pub fill: Option<FillOutcome>,
+    /// What `--fill-mesh` adds to the annotated PLY (`None`: not asked for).
+    pub mesh_fill: Option<MeshFill>,
+}
+
+/// What `--fill-mesh` adds to one view.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct MeshFill {
+    /// New points (numbered after the view's own), view frame.
+    #[serde(skip)]
+    pub points: Vec<crate::view::P3>,
+    /// The hole of each new point.
+    #[serde(skip)]
+    pub point_hole: Vec<u32>,
+    /// New faces over the view's points and the new ones.
+    #[serde(skip)]
+    pub faces: Vec<[u32; 3]>,
+    /// Per closed hole: id, new points, new faces.
+    pub holes: Vec<MeshHoleFill>,
+    /// Artifact holes left open (loops crossing in the domain, points that do
+    /// not project, a constraint edge split).
+    pub skipped: Vec<u32>,
+}
+
+/// One closed hole.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct MeshHoleFill {
+    /// The hole id.
+    pub hole: u32,
+    /// New points.
+    pub points: usize,
+    /// New faces.
+    pub faces: usize,
 }

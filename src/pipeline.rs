@@ -641,6 +641,11 @@ fn finish_file(
                     .collect()),
             };
             outcome.and_then(|mut views| {
+                if job.config.fill.mesh {
+                    for o in views.iter_mut() {
+                        o.mesh_fill = Some(crate::fill::mesh::fill_mesh(o));
+                    }
+                }
                 // Write every PLY and PNG first (to temporary files beside their targets),
                 // and make them visible only when all succeeded, so that a failure leaves no
                 // file behind.

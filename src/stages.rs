@@ -347,6 +347,7 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         holes,
         timings,
         fill: None,
+        mesh_fill: None,
     }
 }
 

@@ -607,3 +607,190 @@ fn an_exr_input_is_written_back_as_exr_with_its_other_channels() {
         assert_eq!(report["views"][0]["fill"]["filled"], changed, "{name}");
     }
 }
+
+/// An ascii annotated PLY: vertices (x, y, z, hole, label), faces, and the
+/// contours by hole id with each hole's label.
+struct Ply {
+    vertices: Vec<([f64; 3], i64, u8)>,
+    faces: Vec<[usize; 3]>,
+    contours: std::collections::BTreeMap<i64, Vec<usize>>,
+    labels: std::collections::BTreeMap<i64, u8>,
+    lines: Vec<String>,
+}
+
+fn read_ascii_ply(path: &Path) -> Ply {
+    let text = std::fs::read_to_string(path).unwrap();
+    let lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let count = |name: &str| -> usize {
+        let l = lines
+            .iter()
+            .find(|l| l.starts_with(&format!("element {name} ")))
+            .unwrap();
+        l.rsplit(' ').next().unwrap().parse().unwrap()
+    };
+    let (nv, nf, nh, nc) = (
+        count("vertex"),
+        count("face"),
+        count("hole"),
+        count("contour"),
+    );
+    let start = lines.iter().position(|l| l == "end_header").unwrap() + 1;
+    let num = |l: &str| -> Vec<f64> { l.split(' ').map(|t| t.parse().unwrap()).collect() };
+    let body = &lines[start..];
+    let vertices = body[..nv]
+        .iter()
+        .map(|l| {
+            let v = num(l);
+            ([v[0], v[1], v[2]], v[3] as i64, v[4] as u8)
+        })
+        .collect();
+    let faces = body[nv..nv + nf]
+        .iter()
+        .map(|l| {
+            let v = num(l);
+            [v[1] as usize, v[2] as usize, v[3] as usize]
+        })
+        .collect();
+    let mut labels = std::collections::BTreeMap::new();
+    for l in &body[nv + nf..nv + nf + nh] {
+        let t: Vec<&str> = l.split(' ').collect();
+        labels.insert(t[0].parse().unwrap(), t[1].parse().unwrap());
+    }
+    let mut contours: std::collections::BTreeMap<i64, Vec<usize>> = Default::default();
+    for l in &body[nv + nf + nh..nv + nf + nh + nc] {
+        let v = num(l);
+        contours.entry(v[0] as i64).or_default().push(v[1] as usize);
+    }
+    Ply {
+        vertices,
+        faces,
+        contours,
+        labels,
+        lines,
+    }
+}
+
+/// How many faces use each undirected edge, and whether a directed edge
+/// repeats (inconsistent orientation).
+fn edge_uses(faces: &[[usize; 3]]) -> (std::collections::HashMap<(usize, usize), usize>, bool) {
+    let mut uses = std::collections::HashMap::new();
+    let mut directed = std::collections::HashSet::new();
+    let mut repeated = false;
+    for f in faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            repeated |= !directed.insert((a, b));
+            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    (uses, repeated)
+}
+
+#[test]
+fn fill_mesh_closes_artifact_holes_watertight_and_leaves_openings_open() {
+    let dir = tempdir();
+    let input = scene_png(dir.path());
+    let before = std::fs::read(&input).unwrap();
+    let run_ply = |name: &str, threshold: &str, mesh: bool| {
+        let out = dir.path().join(name);
+        let mut args = vec!["detect", "--no-timings", &input, "--ascii", "-o", s(&out)];
+        args.extend(SCENE_K);
+        args.extend(["--profile", "paper", "--threshold", threshold]);
+        if mesh {
+            args.push("--fill-mesh");
+        }
+        args.extend(["--report", "-"]);
+        let report: Value = serde_json::from_slice(&run_ok(&args).stdout).unwrap();
+        (read_ascii_ply(&out), report)
+    };
+    // Both holes artifacts: closed.
+    let (base, plain_report) = run_ply("base.ply", "-1", false);
+    let (filled, report) = run_ply("filled.ply", "-1", true);
+    assert!(plain_report["views"][0].get("mesh_fill").is_none());
+    let closed = report["views"][0]["mesh_fill"]["holes"].as_array().unwrap();
+    assert_eq!(closed.len(), 2, "{report}");
+    assert_eq!(
+        report["views"][0]["mesh_fill"]["skipped"],
+        serde_json::json!([])
+    );
+    assert_eq!(std::fs::read(&input).unwrap(), before, "input untouched");
+    let (nv, nf) = (base.vertices.len(), base.faces.len());
+    assert!(
+        filled.vertices.len() > nv + 300,
+        "{}",
+        filled.vertices.len()
+    );
+    assert!(filled.faces.len() > nf);
+    let sum = |k: &str| {
+        closed
+            .iter()
+            .map(|h| h[k].as_u64().unwrap() as usize)
+            .sum::<usize>()
+    };
+    assert_eq!(nv + sum("points"), filled.vertices.len());
+    assert_eq!(nf + sum("faces"), filled.faces.len());
+    // Only additions: the view's points and kept faces come first, unchanged.
+    let start = |p: &Ply| p.lines.iter().position(|l| l == "end_header").unwrap() + 1;
+    assert_eq!(
+        base.lines[start(&base)..start(&base) + nv],
+        filled.lines[start(&filled)..start(&filled) + nv]
+    );
+    assert_eq!(base.faces[..], filled.faces[..nf]);
+    assert_eq!(base.contours, filled.contours);
+    let (uses, repeated) = edge_uses(&filled.faces);
+    assert!(!repeated, "consistently oriented");
+    // Watertight around the filled holes: each contour edge and each edge at a
+    // new point has two faces.
+    for (id, c) in &filled.contours {
+        assert_eq!(filled.labels[id], 3, "hole {id} is an artifact");
+        for k in 0..c.len() {
+            let (a, b) = (c[k], c[(k + 1) % c.len()]);
+            if a != b {
+                assert_eq!(uses[&(a.min(b), a.max(b))], 2, "hole {id} edge {a}-{b}");
+            }
+        }
+    }
+    for (&(a, b), &n) in &uses {
+        if a >= nv || b >= nv {
+            assert_eq!(n, 2, "edge {a}-{b} at a new point");
+        }
+    }
+    // New points carry their hole and the artifact label; those of the
+    // dropout on the wall (a plane in 3D) lie on it.
+    let wall_z = |x: f64| {
+        // 1/z = 1/3 + 0.0005 (u - 80), u = 200 x / z + 80  =>  z = (1 - 0.1 x) * 3
+        3.0 * (1.0 - 0.1 * x)
+    };
+    let mut on_wall = 0;
+    for (p, hole, label) in &filled.vertices[nv..] {
+        assert_eq!(*label, 3);
+        assert!(filled.contours.contains_key(hole));
+        let u = 200.0 * p[0] / p[2] + 80.0;
+        if u < 70.0 {
+            assert!(
+                (p[2] - wall_z(p[0])).abs() < 2e-3,
+                "{p:?} vs {}",
+                wall_z(p[0])
+            );
+            on_wall += 1;
+        }
+    }
+    assert!(on_wall > 300, "{on_wall}");
+    // Every hole an opening: nothing added, the contours stay boundaries.
+    let (open, _) = run_ply("open.ply", "1e9", true);
+    let (plain, _) = run_ply("plain.ply", "1e9", false);
+    assert_eq!(open.lines, plain.lines);
+    let (uses, _) = edge_uses(&open.faces);
+    for c in open.contours.values() {
+        for k in 0..c.len() {
+            let (a, b) = (c[k], c[(k + 1) % c.len()]);
+            if a != b {
+                assert_eq!(uses[&(a.min(b), a.max(b))], 1);
+            }
+        }
+    }
+    // Without -o there is nothing to close: an error.
+    let o = run(&["detect", &input, "--fill-mesh"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--fill-mesh"), "{}", stderr(&o));
+}

@@ -143,6 +143,9 @@ pub fn build_job(a: &DetectArgs) -> Result<Job> {
         }
     };
     let ply = a.output.as_deref().map(dest);
+    if config.fill.mesh && ply.is_none() {
+        bail!("--fill-mesh closes the holes of the annotated PLY: give it with -o/--output");
+    }
     let png = a.png.as_deref().map(dest);
     if a.fill.as_deref() == Some("-") {
         bail!("--fill writes a file or a folder, not standard output");

@@ -291,6 +291,12 @@ stage_args! {
         /// openings) [default: false: left invalid].
         #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "true|false")]
         fill_small: Option<bool> => |p, v| p.fill_small = v,
+
+        /// Close the artifact holes of the annotated PLY (--ply) with new
+        /// triangles and faired new vertices; openings stay open, the input is
+        /// never changed [default: false].
+        #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "true|false")]
+        fill_mesh: Option<bool> => |p, v| p.mesh = v,
     }
 }
 

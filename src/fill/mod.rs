@@ -31,6 +31,8 @@
 //! Plain functions over plain data: [`fill_view`] over a [`ViewOutcome`],
 //! [`fill`] over a depth raster and pixel polygons.
 
+pub mod mesh;
+
 use serde::{Deserialize, Serialize};
 
 use crate::outcome::{Class, ViewOutcome};
@@ -58,6 +60,10 @@ pub struct Params {
     /// Also fill the regions whose contour had fewer than `min_contour` points
     /// (default false: they are left invalid).
     pub fill_small: bool,
+    /// Close the artifact holes of the annotated PLY with new faired
+    /// triangles ([`mesh::fill_mesh`]; default false: the PLY holds the kept
+    /// triangles only).
+    pub mesh: bool,
 }
 
 pub use crate::outcome::{FillMode as Mode, FilledRegion as RegionFill};
@@ -328,38 +334,58 @@ struct RingPixel {
     rim: bool,
 }
 
+/// The bounding box `[u0, v0, u1, v1]` (inclusive) of `pixels` grown by `r`,
+/// clipped to the image.
+fn bbox(pixels: &[usize], w: usize, h: usize, r: usize) -> [usize; 4] {
+    let (mut u0, mut v0, mut u1, mut v1) = (usize::MAX, usize::MAX, 0, 0);
+    for &i in pixels {
+        let (u, v) = (i % w, i / w);
+        (u0, v0, u1, v1) = (u0.min(u), v0.min(v), u1.max(u), v1.max(v));
+    }
+    [
+        u0.saturating_sub(r),
+        v0.saturating_sub(r),
+        (u1 + r).min(w - 1),
+        (v1 + r).min(h - 1),
+    ]
+}
+
 /// The measured pixels within [`RING`] of `pixels`.
 fn ring(depth: &[f64], w: usize, h: usize, pixels: &[usize]) -> Vec<RingPixel> {
-    let mut dist = std::collections::HashMap::new();
+    if pixels.is_empty() {
+        return Vec::new();
+    }
+    // Chebyshev distance to the nearest pixel of the region, over its box
+    // grown by RING (u8::MAX: farther).
+    let [u0, v0, u1, v1] = bbox(pixels, w, h, RING);
+    let bw = u1 - u0 + 1;
+    let mut dist = vec![u8::MAX; bw * (v1 - v0 + 1)];
     let r = RING as i64;
     for &i in pixels {
         let (u, v) = ((i % w) as i64, (i / w) as i64);
-        for dv in -r..=r {
-            for du in -r..=r {
-                let (x, y) = (u + du, v + dv);
-                if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
-                    continue;
-                }
-                let j = y as usize * w + x as usize;
-                let z = depth[j];
-                if !(z.is_finite() && z > 0.0) {
-                    continue;
-                }
-                let d = du.abs().max(dv.abs());
-                let e = dist.entry(j).or_insert(d);
-                *e = (*e).min(d);
+        for y in (v - r).max(v0 as i64)..=(v + r).min(v1 as i64) {
+            for x in (u - r).max(u0 as i64)..=(u + r).min(u1 as i64) {
+                let d = (x - u).abs().max((y - v).abs()) as u8;
+                let slot = &mut dist[(y as usize - v0) * bw + (x as usize - u0)];
+                *slot = (*slot).min(d);
             }
         }
     }
-    let mut out: Vec<RingPixel> = dist
-        .into_iter()
-        .map(|(index, d)| RingPixel {
-            index,
-            q: 1.0 / depth[index],
-            rim: d == 1,
-        })
-        .collect();
-    out.sort_by_key(|p| p.index);
+    let mut out = Vec::new();
+    for (k, &d) in dist.iter().enumerate() {
+        if d == u8::MAX || d == 0 {
+            continue;
+        }
+        let index = (v0 + k / bw) * w + u0 + k % bw;
+        let z = depth[index];
+        if z.is_finite() && z > 0.0 {
+            out.push(RingPixel {
+                index,
+                q: 1.0 / z,
+                rim: d == 1,
+            });
+        }
+    }
     out
 }
 
@@ -502,11 +528,24 @@ fn membrane(
     fixed: &std::collections::HashMap<usize, f64>,
 ) -> Vec<f64> {
     let n = pixels.len();
-    let slot: std::collections::HashMap<usize, u32> = pixels
-        .iter()
-        .enumerate()
-        .map(|(k, &i)| (i, k as u32))
-        .collect();
+    if n == 0 {
+        return Vec::new();
+    }
+    // Slot of every region pixel over the region's box (u32::MAX: none).
+    let [b0, c0, b1, c1] = bbox(pixels, w, h, 0);
+    let bw = b1 - b0 + 1;
+    let mut slots = vec![u32::MAX; bw * (c1 - c0 + 1)];
+    for (k, &i) in pixels.iter().enumerate() {
+        slots[(i / w - c0) * bw + (i % w - b0)] = k as u32;
+    }
+    let slot = |j: usize| {
+        let (u, v) = (j % w, j / w);
+        if u < b0 || u > b1 || v < c0 || v > c1 {
+            return None;
+        }
+        let s = slots[(v - c0) * bw + (u - b0)];
+        (s != u32::MAX).then_some(s)
+    };
     // Per pixel: the fixed neighbours' sum, the neighbour count, the free
     // neighbours' slots (u32::MAX: none).
     let mut fixed_sum = vec![0.0; n];
@@ -518,7 +557,7 @@ fn membrane(
         (u0, u1, v0, v1) = (u0.min(u), u1.max(u), v0.min(v), v1.max(v));
         let mut free = 0;
         for j in neighbours4(i, w, h).into_iter().flatten() {
-            if let Some(&s) = slot.get(&j) {
+            if let Some(s) = slot(j) {
                 links[k][free] = s;
                 free += 1;
                 count[k] += 1;

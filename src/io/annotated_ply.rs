@@ -15,6 +15,9 @@
 //!                    float surface_seen, seen_through, unobserved
 //! element contour C: int hole; int vertex      (every contour, in hole order)
 //! ```
+//! With `--fill-mesh` ([`crate::fill::mesh`]) the points added inside artifact
+//! holes follow the view's points (their hole's id, label and irregularity) and
+//! the new faces follow the kept ones; nothing before them changes.
 //! Labels: 0 surface, 1 border, 2 opening, 3 artifact, 4 unclassified.
 //! `class_source`: 1 the single-view model, 2 cross-view evidence (`--poses`);
 //! the evidence shares are NaN without evidence. Undefined
@@ -75,6 +78,32 @@ fn marks(o: &ViewOutcome) -> VertexMarks {
     m
 }
 
+/// What `--fill-mesh` added (nothing without it).
+fn added(o: &ViewOutcome) -> std::borrow::Cow<'_, crate::outcome::MeshFill> {
+    match &o.mesh_fill {
+        Some(m) => std::borrow::Cow::Borrowed(m),
+        None => std::borrow::Cow::Owned(Default::default()),
+    }
+}
+
+/// `(hole, label, irregularity)` of each point `--fill-mesh` added.
+fn added_marks(o: &ViewOutcome) -> Vec<(i32, u8, f32)> {
+    let Some(m) = &o.mesh_fill else {
+        return Vec::new();
+    };
+    m.point_hole
+        .iter()
+        .map(|&id| {
+            let h = o.holes.iter().find(|h| h.hole.id == id);
+            (
+                id as i32,
+                h.map_or(LABEL_SURFACE, |h| h.label_code()),
+                h.and_then(|h| h.classification.irregularity).unwrap_or(0.0) as f32,
+            )
+        })
+        .collect()
+}
+
 fn opt32(v: Option<f64>) -> f32 {
     v.map_or(f32::NAN, |x| x as f32)
 }
@@ -121,6 +150,7 @@ pub struct PlyOptions {
 }
 
 fn header(o: &ViewOutcome, opt: &PlyOptions) -> String {
+    let added = added(o);
     let mut s = String::new();
     let format = if opt.ascii {
         "ascii"
@@ -143,8 +173,8 @@ fn header(o: &ViewOutcome, opt: &PlyOptions) -> String {
          property float seen_through\nproperty float unobserved\n\
          element contour {}\nproperty int hole\nproperty int vertex\nend_header\n",
         env!("CARGO_PKG_VERSION"),
-        o.view.points.len(),
-        o.detection.faces.len(),
+        o.view.points.len() + added.points.len(),
+        o.detection.faces.len() + added.faces.len(),
         o.holes.len(),
         o.holes.iter().map(|h| h.hole.contour.len()).sum::<usize>()
     );
@@ -183,6 +213,8 @@ pub fn write_to(
     w: &mut dyn std::io::Write,
 ) -> std::io::Result<()> {
     let m = marks(o);
+    let added = added(o);
+    let added_marks = added_marks(o);
     w.write_all(header(o, opt).as_bytes())?;
     // Records are gathered in `buf` and handed to `w` every CHUNK bytes.
     let mut buf: Vec<u8> = Vec::with_capacity(CHUNK + 256);
@@ -205,7 +237,11 @@ pub fn write_to(
             );
             flush(&mut buf, w, false)?;
         }
-        for f in &o.detection.faces {
+        for (p, (hole, label, irr)) in added.points.iter().zip(&added_marks) {
+            let _ = writeln!(buf, "{} {} {} {hole} {label} {irr}", p[0], p[1], p[2]);
+            flush(&mut buf, w, false)?;
+        }
+        for f in o.detection.faces.iter().chain(&added.faces) {
             let _ = writeln!(buf, "3 {} {} {}", f[0], f[1], f[2]);
             flush(&mut buf, w, false)?;
         }
@@ -247,7 +283,16 @@ pub fn write_to(
         buf.extend_from_slice(&m.irregularity[i].to_le_bytes());
         flush(&mut buf, w, false)?;
     }
-    for f in &o.detection.faces {
+    for (p, (hole, label, irr)) in added.points.iter().zip(&added_marks) {
+        for c in p {
+            buf.extend_from_slice(&c.to_le_bytes());
+        }
+        buf.extend_from_slice(&hole.to_le_bytes());
+        buf.push(*label);
+        buf.extend_from_slice(&irr.to_le_bytes());
+        flush(&mut buf, w, false)?;
+    }
+    for f in o.detection.faces.iter().chain(&added.faces) {
         buf.push(3);
         for v in f {
             buf.extend_from_slice(&(*v as i32).to_le_bytes());

@@ -134,6 +134,11 @@ pub struct ViewReport {
     /// What `--fill` did: the repaired file, the pixels filled, each region
     /// filled with its mode (null without `--fill`).
     pub fill: Option<crate::outcome::FillOutcome>,
+    /// What `--fill-mesh` added to the annotated PLY: the holes closed
+    /// `{hole, points, faces}` and those left open (`skipped`); absent without
+    /// `--fill-mesh`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mesh_fill: Option<crate::outcome::MeshFill>,
 }
 
 /// The report of one input.
@@ -222,6 +227,7 @@ pub fn view_report(o: &ViewOutcome, timings: bool) -> ViewReport {
         },
         holes,
         fill: o.fill.clone(),
+        mesh_fill: o.mesh_fill.clone(),
     }
 }
 
