@@ -161,6 +161,35 @@ fn cases() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         },
         "LAZ chunk 0 layer sizes of",
     );
+    case(
+        "layered LAZ point-wise layer size 1 GiB",
+        lasfile::bytes14(true, false),
+        &|b| {
+            // compressor 1 (point-wise): no chunk table offset, the layered
+            // stream starts at the point data; the decoder is chosen by the
+            // items' version (3), not by the compressor (found by tests/fuzz.rs)
+            let body = lasfile::laszip_vlr_body(b);
+            put(b, body, &1u16.to_le_bytes());
+            let data = u32_at(b, at::POINT_DATA) as usize;
+            put(b, data + 30 + 4, &le32(1 << 30));
+        },
+        "LAZ chunk 0 layer sizes of",
+    );
+    case(
+        "layered LAZ second chunk layer size 1 GiB",
+        lasfile::bytes14(true, false),
+        &|b| {
+            // chunks of one point: the decoder starts chunk 1 after the first
+            // point, where the chunk table lies, whatever chunk 0's count says
+            let body = lasfile::laszip_vlr_body(b);
+            put(b, body + 12, &le32(1));
+            let data = u32_at(b, at::POINT_DATA) as usize;
+            let table = u64_at(b, data) as usize;
+            b.resize(table + 80, 0);
+            put(b, table + 30 + 4, &le32(1 << 30));
+        },
+        "LAZ chunk 1 layer sizes of",
+    );
     out
 }
 

@@ -343,7 +343,8 @@ fn layers_of(item_type: u16, size: u16) -> Option<u64> {
 }
 
 /// The laszip VLR's items against the record length, the chunk table's count
-/// against the file, and each layered chunk's layer sizes against the file.
+/// against the point data, and each layered chunk's layer sizes against the
+/// file, where the `laz` decoder will find them.
 fn check_laz(
     b: &Bytes<'_>,
     vlr_at: u64,
@@ -352,15 +353,16 @@ fn check_laz(
     record_length: u64,
     points: u64,
 ) -> Result<(), String> {
-    let size = b.len();
     // compressor u16, coder u16, version 4, options u32, chunk size u32,
-    // special EVLR count i64 and offset i64, item count u16, items of 6 bytes.
+    // special EVLR count i64 and offset i64, item count u16, items of 6 bytes
+    // (type, size, version).
     if vlr_len < 34 {
         return Err(format!(
             "laszip VLR of {vlr_len} bytes is shorter than its 34-byte header"
         ));
     }
     let compressor = b.u16(vlr_at, "laszip VLR")?;
+    let chunk_size = b.u32(vlr_at + 12, "laszip VLR")?;
     let items = u64::from(b.u16(vlr_at + 32, "laszip VLR")?);
     if 34 + 6 * items > vlr_len {
         return Err(format!(
@@ -369,9 +371,11 @@ fn check_laz(
     }
     let mut total = 0u64;
     let mut layers = Some(0u64);
+    let mut first_version = None;
     for k in 0..items {
         let at = vlr_at + 34 + 6 * k;
         let (item_type, item_size) = (b.u16(at, "laszip VLR")?, b.u16(at + 2, "laszip VLR")?);
+        first_version = first_version.or(Some(b.u16(at + 4, "laszip VLR")?));
         match fixed_item_size(item_type) {
             Some(want) if want != item_size => {
                 return Err(format!(
@@ -393,47 +397,98 @@ fn check_laz(
             "LAZ items of {total} bytes per point do not match the point record length of {record_length}"
         ));
     }
-    if compressor != 2 && compressor != 3 {
-        return Ok(()); // no chunk table; the laz crate refuses unknown compressors
-    }
-    // The point data starts with the offset of the chunk table (-1: none).
-    let table = b.u64(point_data, "LAZ chunk table offset")? as i64;
-    let table = u64::try_from(table).ok().filter(|&t| t > point_data);
-    if let Some(t) = table {
-        if t.checked_add(8).is_none_or(|end| end > size) {
-            // a chunk table past the end: laz reads none, or fails
-        } else {
-            let chunks = b.u32(t + 4, "LAZ chunk table")?;
-            // each chunk takes at least one byte of the file
-            if u64::from(chunks) > size {
-                return Err(b.exceeds("LAZ chunk table count", chunks));
-            }
+    let chunked = match compressor {
+        1 => false,         // point-wise: one stream, no chunk table
+        2 | 3 => true,      // chunked: the offset of the chunk table comes first
+        _ => return Ok(()), // the laz crate refuses other compressors
+    };
+    let data_start = if chunked { point_data + 8 } else { point_data };
+    // The laz crate reads a chunk size of 0 as variable-sized chunks.
+    let variable = chunk_size == u32::MAX || chunk_size == 0;
+    let table = if chunked {
+        chunk_table(b, point_data, data_start, record_length, variable)?
+    } else {
+        None
+    };
+    // The decoder is chosen by the first item's version, whatever the
+    // compressor says: versions 3 and 4 are layered (LAS 1.4 point formats).
+    // A layered chunk holds the first point raw, the chunk's point count, the
+    // size of each layer, then the layers; the laz crate allocates each
+    // layer's size before reading it. Its chunks follow one another in the
+    // stream, and a new one starts after the number of points the decoder
+    // expects (the chunk size, or the chunk table's count when variable).
+    let (Some(3 | 4), Some(layers)) = (first_version, layers) else {
+        return Ok(());
+    };
+    let chunk_points = |k: usize| -> Option<u64> {
+        match (chunked, variable, &table) {
+            (false, false, _) => Some(u64::from(u32::MAX)),
+            (true, false, _) => Some(u64::from(chunk_size)),
+            // variable: the table's count (0: the rest of the points); past the
+            // table's end, or without one, the decoder stops after this chunk
+            (true, true, Some(counts)) => counts.get(k).copied().filter(|&n| n > 0),
+            _ => None,
         }
-    }
-    // Layered chunks (LAS 1.4 point formats): the first point raw, the chunk's
-    // point count, then the size of each layer, then the layers. The laz crate
-    // allocates each layer's size before reading it.
-    if let (3, Some(layers)) = (compressor, layers) {
-        let end = table.filter(|&t| t <= size).unwrap_or(size);
-        let mut at = point_data + 8;
-        let mut seen = 0u64;
-        let mut chunk = 0u64;
-        while seen < points && at < end {
-            let sizes_at = at + total + 4;
-            let header = total + 4 + 4 * layers;
-            if at.checked_add(header).is_none_or(|e| e > size) {
-                break; // truncated: the laz crate reports it
-            }
-            let count = u64::from(b.u32(at + total, "LAZ chunk")?);
-            let mut sum = 0u64;
-            for l in 0..layers {
-                sum += u64::from(b.u32(sizes_at + 4 * l, "LAZ chunk")?);
-            }
-            b.fits(&format!("LAZ chunk {chunk} layer sizes"), at + header, sum)?;
-            at += header + sum;
-            seen += count.max(1);
-            chunk += 1;
+    };
+    let size = b.len();
+    let header = total + 4 + 4 * layers;
+    let (mut at, mut seen, mut chunk) = (data_start, 0u64, 0usize);
+    while seen < points {
+        if at.checked_add(header).is_none_or(|e| e > size) {
+            break; // truncated: the laz crate reports it
         }
+        let mut sum = 0u64;
+        for l in 0..layers {
+            sum += u64::from(b.u32(at + total + 4 + 4 * l, "LAZ chunk")?);
+        }
+        b.fits(&format!("LAZ chunk {chunk} layer sizes"), at + header, sum)?;
+        at += header + sum;
+        match chunk_points(chunk) {
+            Some(n) => seen = seen.saturating_add(n),
+            None => break,
+        }
+        chunk += 1;
     }
     Ok(())
+}
+
+/// The LAZ chunk table as the laz crate finds it: its offset is the first 8
+/// bytes of the point data or, when that is not past them, the file's last 8
+/// bytes. Its count is checked against the point data (each chunk starts with
+/// one raw point record) before the laz crate reserves an entry per chunk.
+/// With variable-sized chunks, the point count of each chunk (decoded with the
+/// laz crate's own reader, so it finds what the decoder finds). `None`: no
+/// readable table (the laz crate then refuses the file or reads one chunk).
+fn chunk_table(
+    b: &Bytes<'_>,
+    point_data: u64,
+    data_start: u64,
+    record_length: u64,
+    variable: bool,
+) -> Result<Option<Vec<u64>>, String> {
+    let size = b.len();
+    let mut offset = b.u64(point_data, "LAZ chunk table offset")? as i64;
+    if offset <= point_data as i64 {
+        offset = b.u64(size - 8, "LAZ chunk table offset")? as i64;
+        if offset <= point_data as i64 {
+            return Ok(None);
+        }
+    }
+    let t = offset as u64;
+    if t.checked_add(8).is_none_or(|end| end > size) {
+        return Ok(None); // a table past the end: the laz crate fails to read it
+    }
+    let chunks = u64::from(b.u32(t + 4, "LAZ chunk table")?);
+    // every chunk starts with its first point raw; one empty chunk is allowed
+    if chunks > t.saturating_sub(data_start) / record_length.max(1) + 1 {
+        return Err(b.exceeds("LAZ chunk table count", chunks));
+    }
+    if !variable {
+        return Ok(None);
+    }
+    let mut cursor = Cursor::new(&b.0[t as usize..]);
+    match laz::laszip::ChunkTable::read(&mut cursor, true) {
+        Ok(table) => Ok(Some(table.as_ref().iter().map(|e| e.point_count).collect())),
+        Err(_) => Ok(None),
+    }
 }
