@@ -19,7 +19,8 @@
 //!   fixed seeds (deterministic), plus every file in `tests/regressions/`.
 //! * Long mode: `LACUNA_FUZZ_SECONDS=3600 cargo test --release --test fuzz --
 //!   --ignored --nocapture` (`LACUNA_FUZZ_SEED` picks the first seed; default
-//!   1). It prints the cases and outcomes per format.
+//!   1; `LACUNA_FUZZ_FORMATS=las,laz` only the formats whose names start so).
+//!   It prints the cases and outcomes per format every 5 minutes and at the end.
 
 #[path = "common/alloc.rs"]
 mod alloc;
@@ -451,14 +452,23 @@ fn run_case(name: &str, bytes: Vec<u8>, keep: bool) -> Outcome {
     }
 }
 
-/// Fuzzes every format for `cases` cases each (or until `deadline`), from seed
+/// Fuzzes every format (or those whose name starts with one of `only`) for
+/// `cases` cases each (or until `deadline`, printing the table every
+/// [`PROGRESS`] meanwhile, so that an abort keeps the counts so far), from seed
 /// `first`; returns the outcomes per format.
 fn fuzz(
     first: u64,
     cases: u64,
     deadline: Option<Instant>,
+    only: &[String],
 ) -> BTreeMap<&'static str, BTreeMap<Outcome, u64>> {
-    let seeds = seeds();
+    let mut seeds = seeds();
+    if !only.is_empty() {
+        seeds.retain(|s| only.iter().any(|o| s.format.starts_with(o.as_str())));
+        assert!(!seeds.is_empty(), "no seed format starts with {only:?}");
+    }
+    let t0 = Instant::now();
+    let mut printed = t0;
     let mut table: BTreeMap<&'static str, BTreeMap<Outcome, u64>> = BTreeMap::new();
     // Every seed reads cleanly as it is.
     for s in &seeds {
@@ -485,9 +495,16 @@ fn fuzz(
                 .or_default() += 1;
         }
         case += 1;
+        if deadline.is_some() && printed.elapsed() >= PROGRESS {
+            print(&table, t0.elapsed().as_secs_f64());
+            printed = Instant::now();
+        }
     }
     table
 }
+
+/// How often the long mode prints its table.
+const PROGRESS: Duration = Duration::from_secs(300);
 
 fn print(table: &BTreeMap<&'static str, BTreeMap<Outcome, u64>>, seconds: f64) {
     println!(
@@ -513,7 +530,7 @@ fn print(table: &BTreeMap<&'static str, BTreeMap<Outcome, u64>>, seconds: f64) {
 #[test]
 fn fixed_budget_every_case_ends_cleanly() {
     let t0 = Instant::now();
-    let table = fuzz(1, CASES, None);
+    let table = fuzz(1, CASES, None, &[]);
     for (format, outcomes) in &table {
         assert_eq!(outcomes.values().sum::<u64>(), CASES, "{format}");
         // the mutations reach past the first check: some cases still read
@@ -545,7 +562,8 @@ fn regression_files_end_cleanly() {
 }
 
 /// Long mode: `LACUNA_FUZZ_SECONDS` (default 600) of cases from seed
-/// `LACUNA_FUZZ_SEED` (default 1).
+/// `LACUNA_FUZZ_SEED` (default 1), over the formats whose names start with one
+/// of the comma-separated `LACUNA_FUZZ_FORMATS` (default: all).
 #[test]
 #[ignore]
 fn long_mode() {
@@ -557,7 +575,15 @@ fn long_mode() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
+    let only: Vec<String> = std::env::var("LACUNA_FUZZ_FORMATS")
+        .map(|s| s.split(',').map(str::to_string).collect())
+        .unwrap_or_default();
     let t0 = Instant::now();
-    let table = fuzz(first, u64::MAX, Some(t0 + Duration::from_secs(seconds)));
+    let table = fuzz(
+        first,
+        u64::MAX,
+        Some(t0 + Duration::from_secs(seconds)),
+        &only,
+    );
     print(&table, t0.elapsed().as_secs_f64());
 }
