@@ -288,6 +288,10 @@ fn mutate_text_header(b: &mut Vec<u8>, rng: &mut Rng) {
         let props: Vec<usize> = (0..lines.len())
             .filter(|&i| lines[i].starts_with("property "))
             .collect();
+        // an earlier mutation of this case may have cut every property line
+        if props.is_empty() {
+            return;
+        }
         let i = *rng.pick(&props);
         let name = lines[i].rsplit(' ').next().unwrap_or("x");
         let mut new: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
