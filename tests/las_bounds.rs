@@ -190,6 +190,20 @@ fn cases() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         },
         "LAZ chunk 1 layer sizes of",
     );
+    case(
+        "LAZ chunk table found at the end, count 4e9",
+        lasfile::bytes(true),
+        &|b| {
+            // no offset at the start of the point data: the laz crate then takes
+            // the chunk table's offset from the file's last 8 bytes
+            let data = u32_at(b, at::POINT_DATA) as usize;
+            let table = u64_at(b, data);
+            put(b, data, &le64(0));
+            put(b, table as usize + 4, &le32(u32::MAX));
+            b.extend_from_slice(&le64(table));
+        },
+        "LAZ chunk table count of 4294967295 exceeds the file",
+    );
     out
 }
 
