@@ -124,6 +124,33 @@ pub struct Calibration {
     pub openings: usize,
 }
 
+/// The numbers of artifacts and openings among the labels (`true`: artifact),
+/// an error unless both classes are there: calibrating a threshold and fitting
+/// a model both need them.
+///
+/// ```
+/// use lacuna::calibrate::both_classes;
+/// assert_eq!(both_classes([true, false, true]), Ok((2, 1)));
+/// assert_eq!(both_classes([true, true]), Err((2, 0)));
+/// ```
+pub fn both_classes(
+    artifact: impl IntoIterator<Item = bool>,
+) -> Result<(usize, usize), (usize, usize)> {
+    let (mut artifacts, mut openings) = (0, 0);
+    for a in artifact {
+        if a {
+            artifacts += 1;
+        } else {
+            openings += 1;
+        }
+    }
+    if artifacts == 0 || openings == 0 {
+        Err((artifacts, openings))
+    } else {
+        Ok((artifacts, openings))
+    }
+}
+
 /// Why calibration or label handling failed.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
@@ -207,14 +234,13 @@ pub fn calibrate(samples: &[LabeledScore]) -> Result<Calibration, CalibrateError
     if let Some(index) = samples.iter().position(|s| !s.score.is_finite()) {
         return Err(CalibrateError::NonFinite { index });
     }
-    let artifacts = samples.iter().filter(|s| s.artifact).count();
-    let openings = samples.len() - artifacts;
-    if artifacts == 0 || openings == 0 {
-        return Err(CalibrateError::SingleClass {
-            artifacts,
-            openings,
-        });
-    }
+    let (artifacts, openings) =
+        both_classes(samples.iter().map(|s| s.artifact)).map_err(|(artifacts, openings)| {
+            CalibrateError::SingleClass {
+                artifacts,
+                openings,
+            }
+        })?;
     let min_art = samples
         .iter()
         .filter(|s| s.artifact)

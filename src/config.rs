@@ -86,6 +86,13 @@ fn check(
     }
 }
 
+/// [`check`] that `v`, when given, is a positive finite number.
+fn positive(name: &'static str, v: Option<f64>, why: &'static str) -> Result<(), ConfigError> {
+    v.map_or(Ok(()), |v| check(v.is_finite() && v > 0.0, name, v, why))
+}
+
+const POSITIVE: &str = "must be a positive number";
+
 impl Config {
     /// Reads a JSON config file (as written by `lacuna calibrate --write-config`);
     /// missing fields take their defaults, unknown fields are an error.
@@ -110,35 +117,20 @@ impl Config {
             "must be in (0, 180) degrees",
         )?;
         for (name, v) in [("read.fx", r.fx), ("read.fy", r.fy)] {
-            if let Some(v) = v {
-                check(
-                    v.is_finite() && v > 0.0,
-                    name,
-                    v,
-                    "must be a positive number of pixels",
-                )?;
-            }
+            positive(name, v, "must be a positive number of pixels")?;
         }
         for (name, v) in [("read.cx", r.cx), ("read.cy", r.cy)] {
             if let Some(v) = v {
                 check(v.is_finite(), name, v, "must be finite")?;
             }
         }
-        if let Some(m) = r.max_depth {
-            check(
-                m.is_finite() && m > 0.0,
-                "read.max_depth",
-                m,
-                "must be a positive number",
-            )?;
-        }
+        positive("read.max_depth", r.max_depth, POSITIVE)?;
+        positive(
+            "read.depth_scale",
+            r.depth_scale,
+            "must be a positive number (metres = value / scale)",
+        )?;
         if let Some(s) = r.depth_scale {
-            check(
-                s.is_finite() && s > 0.0,
-                "read.depth_scale",
-                s,
-                "must be a positive number (metres = value / scale)",
-            )?;
             check(
                 r.sensor != Some(io::depth::Sensor::NyuRaw),
                 "read.depth_scale",
@@ -172,20 +164,6 @@ impl Config {
             le.alpha,
             "must be a finite number > 1",
         )?;
-        for (name, v) in [
-            ("detect.long_edges.depth_jump", le.depth_jump),
-            ("detect.long_edges.max_step", le.max_step),
-            ("detect.long_edges.max_edge", le.max_edge),
-        ] {
-            if let Some(v) = v {
-                check(
-                    v.is_finite() && v > 0.0,
-                    name,
-                    v,
-                    "must be a positive number",
-                )?;
-            }
-        }
         let ch = &self.characterize;
         check(
             (1..=MAX_Q).contains(&ch.q),
@@ -218,21 +196,22 @@ impl Config {
             "must be at least 1",
         )?;
         for (name, v) in [
-            ("characterize.weight_sigma", ch.weight_sigma),
-            ("characterize.bin_width", ch.bin_width),
+            ("detect.long_edges.depth_jump", le.depth_jump),
+            ("detect.long_edges.max_step", le.max_step),
+            ("detect.long_edges.max_edge", le.max_edge),
+            ("characterize.weight_sigma", Some(ch.weight_sigma)),
+            ("characterize.bin_width", Some(ch.bin_width)),
             (
                 "characterize.context_radius_factor",
-                ch.context_radius_factor,
+                Some(ch.context_radius_factor),
             ),
-            ("characterize.beta", ch.beta),
-            ("characterize.growth_radius_factor", ch.growth_radius_factor),
+            ("characterize.beta", Some(ch.beta)),
+            (
+                "characterize.growth_radius_factor",
+                Some(ch.growth_radius_factor),
+            ),
         ] {
-            check(
-                v.is_finite() && v > 0.0,
-                name,
-                v,
-                "must be a positive number",
-            )?;
+            positive(name, v, POSITIVE)?;
         }
         check(
             ch.flatness_tolerance.is_finite() && ch.flatness_tolerance >= 0.0,

@@ -638,19 +638,6 @@ fn rule(samples: &[LabeledScore], threshold: Option<(f64, &str)>) -> Option<Rule
     })
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    })
-}
-
 /// Thresholds taken from a training evaluation, per format: score, larger, smaller.
 type TrainThresholds = BTreeMap<String, [Option<f64>; 3]>;
 
@@ -798,7 +785,12 @@ fn evaluate_format(
             regions: *n,
             detected: *det,
             holes: own.len(),
-            median_contour_points: median(own.iter().map(|h| h.contour_points as f64).collect()),
+            median_contour_points: crate::geom::median(
+                &mut own
+                    .iter()
+                    .map(|h| h.contour_points as f64)
+                    .collect::<Vec<_>>(),
+            ),
             score_accuracy: thr.and_then(|t| right(&|h| score_of(h) > t)),
             score_auc: two_classes.then(|| auc(&s_score)).flatten(),
             score_balanced_accuracy: match (two_classes, thr) {

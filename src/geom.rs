@@ -1,5 +1,5 @@
 //! Small helpers on 3-vectors ([`P3`]), shared by every module that does geometry,
-//! and [`Boxes`], the regions a restricted spatial index is exact in.
+//! the [`median`] of a sample, and [`Boxes`], the regions a restricted spatial index is exact in.
 
 use crate::view::P3;
 
@@ -47,6 +47,30 @@ pub fn dist_sq(a: P3, b: P3) -> f64 {
 /// Distance between two points.
 pub fn dist(a: P3, b: P3) -> f64 {
     dist_sq(a, b).sqrt()
+}
+
+/// The median of `v`, which it sorts (`f64::total_cmp`): the middle value, or
+/// the mean of the two middle ones; `None` when `v` is empty.
+///
+/// ```
+/// use lacuna::geom::median;
+/// assert_eq!(median(&mut [3.0, 1.0, 2.0]), Some(2.0));
+/// assert_eq!(median(&mut [4.0, 1.0, 2.0, 3.0]), Some(2.5));
+/// assert_eq!(median(&mut []), None);
+/// ```
+pub fn median(v: &mut [f64]) -> Option<f64> {
+    v.sort_by(f64::total_cmp);
+    median_sorted(v)
+}
+
+/// [`median`] of a slice already in ascending order.
+pub fn median_sorted(v: &[f64]) -> Option<f64> {
+    let n = v.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(v[n / 2]),
+        _ => Some((v[n / 2 - 1] + v[n / 2]) / 2.0),
+    }
 }
 
 /// Axis-aligned boxes that bound where an index restricted to the points inside

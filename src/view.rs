@@ -465,6 +465,14 @@ impl ViewBuilder {
     }
 }
 
+/// Scattered points seen from the origin, as a view (for unit tests).
+#[cfg(test)]
+pub(crate) fn scattered(points: &[P3]) -> RangeView {
+    ViewBuilder::from_points(InputKind::PlyPoints, [0.0; 3], points.to_vec())
+        .finish()
+        .unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

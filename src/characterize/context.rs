@@ -200,17 +200,9 @@ pub fn median_spacing(contour: &[P3]) -> f64 {
     median(&mut d)
 }
 
+/// The median of `v` (reordered), 0 when empty.
 fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
+    crate::geom::median(v).unwrap_or(0.0)
 }
 
 /// Contour points per radius query in [`context_points`].

@@ -261,16 +261,7 @@ pub struct DepthRelation {
 }
 
 fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    finite(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    })
+    crate::geom::median(v).and_then(finite)
 }
 
 /// Marches from each (of at most [`MAX_RAYS`]) contour point into the hole,

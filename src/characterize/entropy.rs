@@ -65,15 +65,9 @@ impl Default for EntropyConfig {
     }
 }
 
+/// The median of an ascending slice, 0 when empty.
 fn median_sorted(v: &[f64]) -> f64 {
-    let n = v.len();
-    if n == 0 {
-        0.0
-    } else if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
+    crate::geom::median_sorted(v).unwrap_or(0.0)
 }
 
 /// A sequence whose population standard deviation is at most this fraction of its

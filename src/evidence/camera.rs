@@ -229,6 +229,13 @@ impl DepthMap {
         Some(v as usize * self.width as usize + u as usize)
     }
 
+    /// Where this map's camera sees point `p` (in its frame): the nearest
+    /// pixel and `p`'s depth along the camera, if inside the image.
+    pub fn look_up(&self, p: P3) -> Option<(usize, f64)> {
+        let (px, depth) = self.camera.project(p)?;
+        Some((self.pixel_at(px)?, depth))
+    }
+
     /// The surface normal at pixel `i` from its four grid neighbours (central
     /// differences), `None` at a missing neighbour or a depth step larger than
     /// `max_step`.

@@ -54,10 +54,7 @@ pub fn refine(
         let mut b = Vector6::<f64>::zeros();
         for &p in &pts {
             let y = pose.apply(p);
-            let Some((px, d)) = target.camera.project(y) else {
-                continue;
-            };
-            let Some(j) = target.pixel_at(px) else {
+            let Some((j, d)) = target.look_up(y) else {
                 continue;
             };
             let q = target.points[j];

@@ -180,39 +180,48 @@ impl Params {
 
     /// Checks the ranges (`name = value: why` on failure).
     pub fn check(&self) -> Result<(), (&'static str, f64, &'static str)> {
-        let positive = [
-            ("evidence.noise_sigmas", self.noise_sigmas),
-            ("evidence.grid_free_spacings", self.grid_free_spacings),
-        ];
-        for (n, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err((n, v, "must be positive"));
-            }
-        }
-        let non_negative = [
-            ("evidence.noise_quadratic", self.noise_quadratic),
-            ("evidence.relative_tolerance", self.relative_tolerance),
-            ("evidence.free_margin", self.free_margin),
-            ("evidence.grid_noise", self.grid_noise),
+        type Rule = (fn(f64) -> bool, &'static str);
+        const POSITIVE: Rule = (|v| v.is_finite() && v > 0.0, "must be positive");
+        const NON_NEGATIVE: Rule = (
+            |v| v.is_finite() && v >= 0.0,
+            "must be a non-negative number",
+        );
+        const SHARE: Rule = (|v| (0.0..=1.0).contains(&v), "must be a share in [0, 1]");
+        for (n, v, (ok, why)) in [
+            ("evidence.noise_sigmas", self.noise_sigmas, POSITIVE),
+            (
+                "evidence.grid_free_spacings",
+                self.grid_free_spacings,
+                POSITIVE,
+            ),
+            (
+                "evidence.noise_quadratic",
+                self.noise_quadratic,
+                NON_NEGATIVE,
+            ),
+            (
+                "evidence.relative_tolerance",
+                self.relative_tolerance,
+                NON_NEGATIVE,
+            ),
+            ("evidence.free_margin", self.free_margin, NON_NEGATIVE),
+            ("evidence.grid_noise", self.grid_noise, NON_NEGATIVE),
             (
                 "evidence.grid_tolerance_spacings",
                 self.grid_tolerance_spacings,
+                NON_NEGATIVE,
             ),
-        ];
-        for (n, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err((n, v, "must be a non-negative number"));
-            }
-        }
-        let shares = [
-            ("evidence.min_overlap", self.min_overlap),
-            ("evidence.artifact_surface", self.artifact_surface),
-            ("evidence.artifact_max_through", self.artifact_max_through),
-            ("evidence.opening_through", self.opening_through),
-        ];
-        for (n, v) in shares {
-            if !(0.0..=1.0).contains(&v) {
-                return Err((n, v, "must be a share in [0, 1]"));
+            ("evidence.min_overlap", self.min_overlap, SHARE),
+            ("evidence.artifact_surface", self.artifact_surface, SHARE),
+            (
+                "evidence.artifact_max_through",
+                self.artifact_max_through,
+                SHARE,
+            ),
+            ("evidence.opening_through", self.opening_through, SHARE),
+        ] {
+            if !ok(v) {
+                return Err((n, v, why));
             }
         }
         if self.icp_stride == 0 {
@@ -320,9 +329,13 @@ impl Plan {
             .collect();
         let mut sources: Vec<Vec<String>> = vec![Vec::new(); holes.len()];
         let own_name = file_name(&self.views[i].0);
+        let own_gates = vote::Gates {
+            tol: &tol,
+            margin: &margin,
+        };
         for (k, s) in spans.iter().enumerate() {
             if let (Some(s), Some(v)) = (s, votes[k].as_mut())
-                && vote::vote_self(&map, s, v, &tol, &margin)
+                && vote::vote_self(&map, s, v, &own_gates)
             {
                 sources[k].push(own_name.clone());
             }
@@ -356,6 +369,10 @@ impl Plan {
             }
             let ntol = params.tolerance(&nmap.camera);
             let nmargin = params.margin(&nmap.camera);
+            let gates = vote::Gates {
+                tol: &ntol,
+                margin: &nmargin,
+            };
             let pose = if params.icp_iterations > 0 {
                 icp::refine(
                     &map,
@@ -372,7 +389,7 @@ impl Plan {
             let name = file_name(path);
             for (k, s) in spans.iter().enumerate() {
                 if let (Some(s), Some(v)) = (s, votes[k].as_mut())
-                    && vote::vote_neighbour(&map, s, &nmap, &pose, v, &ntol, &nmargin)
+                    && vote::vote_neighbour(&map, s, &nmap, &pose, v, &gates)
                 {
                     sources[k].push(name.clone());
                 }

@@ -21,6 +21,17 @@ use super::camera::DepthMap;
 use super::span::Span;
 use crate::pose::Pose;
 
+/// The depth gates of the view that votes: a measurement within `tol(d)` of
+/// the surface depth `d` is a surface vote, one farther than `d + margin(d)` a
+/// free-space vote.
+#[derive(Clone, Copy)]
+pub struct Gates<'a> {
+    /// Depth tolerance at depth `d`.
+    pub tol: &'a dyn Fn(f64) -> f64,
+    /// Free-space margin at depth `d`.
+    pub margin: &'a dyn Fn(f64) -> f64,
+}
+
 /// The votes on one region.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Votes {
@@ -37,6 +48,45 @@ impl Votes {
             surface: vec![false; n],
             free: vec![false; n],
         }
+    }
+
+    /// Pixel `k`'s vote from a view that measured depth `measured` where the
+    /// hole's surface would be at depth `d`: free space when the view saw
+    /// farther than `d + margin(d)`, surface within `tol(d)` ([`Gates`]); returns whether
+    /// it voted (never on a missing measurement).
+    fn cast(&mut self, k: usize, measured: f64, d: f64, gates: &Gates) -> bool {
+        if !measured.is_finite() {
+            false
+        } else if measured > d + (gates.margin)(d) {
+            self.free[k] = true;
+            true
+        } else if (measured - d).abs() <= (gates.tol)(d) {
+            self.surface[k] = true;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// The votes of one view on every span pixel `k` whose surface depth `d`
+    /// is known: `look(i, d)` says what the view measured for span pixel `i`
+    /// and where it would see that surface (`(measured, depth)`, `None`:
+    /// outside its image); returns whether it gave any.
+    fn cast_all(
+        &mut self,
+        span: &Span,
+        gates: &Gates,
+        mut look: impl FnMut(usize, f64) -> Option<(f64, f64)>,
+    ) -> bool {
+        let mut any = false;
+        for (k, (&i, &d)) in span.pixels.iter().zip(&span.depth).enumerate() {
+            if d.is_finite()
+                && let Some((measured, d)) = look(i, d)
+            {
+                any |= self.cast(k, measured, d, gates);
+            }
+        }
+        any
     }
 
     /// Area-weighted shares `(surface_seen, seen_through, unobserved)`, pixels
@@ -61,28 +111,8 @@ impl Votes {
 
 /// The hole's own view's votes on its measured region pixels; returns whether
 /// it gave any.
-pub fn vote_self(
-    map: &DepthMap,
-    span: &Span,
-    votes: &mut Votes,
-    tol: &dyn Fn(f64) -> f64,
-    margin: &dyn Fn(f64) -> f64,
-) -> bool {
-    let mut any = false;
-    for (k, (&i, &d)) in span.pixels.iter().zip(&span.depth).enumerate() {
-        let measured = map.depth[i];
-        if !measured.is_finite() || !d.is_finite() {
-            continue;
-        }
-        if measured > d + margin(d) {
-            votes.free[k] = true;
-            any = true;
-        } else if (measured - d).abs() <= tol(d) {
-            votes.surface[k] = true;
-            any = true;
-        }
-    }
-    any
+pub fn vote_self(map: &DepthMap, span: &Span, votes: &mut Votes, gates: &Gates) -> bool {
+    votes.cast_all(span, gates, |i, d| Some((map.depth[i], d)))
 }
 
 /// A neighbour's votes: `to_neighbour` maps the hole's view frame to the
@@ -93,34 +123,12 @@ pub fn vote_neighbour(
     neighbour: &DepthMap,
     to_neighbour: &Pose,
     votes: &mut Votes,
-    tol: &dyn Fn(f64) -> f64,
-    margin: &dyn Fn(f64) -> f64,
+    gates: &Gates,
 ) -> bool {
     let w = map.width as usize;
-    let mut any = false;
-    for (k, (&i, &d)) in span.pixels.iter().zip(&span.depth).enumerate() {
-        if !d.is_finite() {
-            continue;
-        }
+    votes.cast_all(span, gates, |i, d| {
         let x = map.camera.unproject((i % w) as f64, (i / w) as f64, d);
-        let y = to_neighbour.apply(x);
-        let Some((px, dn)) = neighbour.camera.project(y) else {
-            continue;
-        };
-        let Some(j) = neighbour.pixel_at(px) else {
-            continue;
-        };
-        let measured = neighbour.depth[j];
-        if !measured.is_finite() {
-            continue;
-        }
-        if measured > dn + margin(dn) {
-            votes.free[k] = true;
-            any = true;
-        } else if (measured - dn).abs() <= tol(dn) {
-            votes.surface[k] = true;
-            any = true;
-        }
-    }
-    any
+        let (j, dn) = neighbour.look_up(to_neighbour.apply(x))?;
+        Some((neighbour.depth[j], dn))
+    })
 }

@@ -394,7 +394,8 @@ struct Vertex {
 }
 
 impl Vertex {
-    fn put(&mut self, name: &str, v: f64) -> PropertyAccessResult {
+    fn put(&mut self, name: &str, v: impl Into<f64>) -> PropertyAccessResult {
+        let v = v.into();
         let slot = match name {
             "x" => 0,
             "y" => 1,
@@ -406,34 +407,22 @@ impl Vertex {
     }
 }
 
+/// The `PropertyAccess` setters of one record type: each hands its value to the
+/// record's `$to` method (which takes any value convertible to what it keeps).
+macro_rules! setters {
+    ($to:ident: $($set:ident $t:ty),* $(,)?) => {
+        $(fn $set(&mut self, name: &str, v: $t) -> PropertyAccessResult {
+            self.$to(name, v)
+        })*
+    };
+}
+
 impl PropertyAccess for Vertex {
     fn new() -> Self {
         Vertex::default()
     }
-    fn set_float(&mut self, name: &str, v: f32) -> PropertyAccessResult {
-        self.put(name, f64::from(v))
-    }
-    fn set_double(&mut self, name: &str, v: f64) -> PropertyAccessResult {
-        self.put(name, v)
-    }
-    fn set_char(&mut self, name: &str, v: i8) -> PropertyAccessResult {
-        self.put(name, f64::from(v))
-    }
-    fn set_uchar(&mut self, name: &str, v: u8) -> PropertyAccessResult {
-        self.put(name, f64::from(v))
-    }
-    fn set_short(&mut self, name: &str, v: i16) -> PropertyAccessResult {
-        self.put(name, f64::from(v))
-    }
-    fn set_ushort(&mut self, name: &str, v: u16) -> PropertyAccessResult {
-        self.put(name, f64::from(v))
-    }
-    fn set_int(&mut self, name: &str, v: i32) -> PropertyAccessResult {
-        self.put(name, f64::from(v))
-    }
-    fn set_uint(&mut self, name: &str, v: u32) -> PropertyAccessResult {
-        self.put(name, f64::from(v))
-    }
+    setters!(put: set_float f32, set_double f64, set_char i8, set_uchar u8,
+        set_short i16, set_ushort u16, set_int i32, set_uint u32);
 }
 
 /// A record holding a list of vertex indices (`face`, `range_grid`).
@@ -462,24 +451,8 @@ impl PropertyAccess for Indices {
     fn new() -> Self {
         Indices::default()
     }
-    fn set_list_char(&mut self, name: &str, v: Vec<i8>) -> PropertyAccessResult {
-        self.take(name, v)
-    }
-    fn set_list_uchar(&mut self, name: &str, v: Vec<u8>) -> PropertyAccessResult {
-        self.take(name, v)
-    }
-    fn set_list_short(&mut self, name: &str, v: Vec<i16>) -> PropertyAccessResult {
-        self.take(name, v)
-    }
-    fn set_list_ushort(&mut self, name: &str, v: Vec<u16>) -> PropertyAccessResult {
-        self.take(name, v)
-    }
-    fn set_list_int(&mut self, name: &str, v: Vec<i32>) -> PropertyAccessResult {
-        self.take(name, v)
-    }
-    fn set_list_uint(&mut self, name: &str, v: Vec<u32>) -> PropertyAccessResult {
-        self.take(name, v)
-    }
+    setters!(take: set_list_char Vec<i8>, set_list_uchar Vec<u8>, set_list_short Vec<i16>,
+        set_list_ushort Vec<u16>, set_list_int Vec<i32>, set_list_uint Vec<u32>);
 }
 
 /// Checks that `def` has the scalar `x y z` a vertex needs.

@@ -112,22 +112,18 @@ fn check_first_ifd(bytes: &[u8]) -> Result<(), String> {
     if !little && !bytes.starts_with(b"MM\0*") {
         return Ok(());
     }
-    let u16_at = |at: usize| -> Option<u64> {
-        let b: [u8; 2] = bytes.get(at..at + 2)?.try_into().ok()?;
-        Some(u64::from(if little {
-            u16::from_le_bytes(b)
+    // The unsigned integer of `n` bytes at `at`, in the file's byte order.
+    let uint_at = |at: usize, n: usize| -> Option<u64> {
+        let b = bytes.get(at..at.checked_add(n)?)?;
+        let big_first = |v: u64, &x: &u8| (v << 8) | u64::from(x);
+        Some(if little {
+            b.iter().rev().fold(0, big_first)
         } else {
-            u16::from_be_bytes(b)
-        }))
+            b.iter().fold(0, big_first)
+        })
     };
-    let u32_at = |at: usize| -> Option<u64> {
-        let b: [u8; 4] = bytes.get(at..at + 4)?.try_into().ok()?;
-        Some(u64::from(if little {
-            u32::from_le_bytes(b)
-        } else {
-            u32::from_be_bytes(b)
-        }))
-    };
+    let u16_at = |at: usize| uint_at(at, 2);
+    let u32_at = |at: usize| uint_at(at, 4);
     let len = bytes.len() as u64;
     let Some(ifd) = u32_at(4) else {
         return Ok(());

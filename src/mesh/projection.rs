@@ -105,21 +105,12 @@ pub fn range_of(p: P3, viewpoint: P3, projection: Projection) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::view::{InputKind, ViewBuilder};
+    use crate::view::scattered;
 
     #[test]
     fn perspective_keeps_straight_lines_straight() {
-        let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0; 3]);
         // Three collinear points on a plane at z = 2, one behind the viewpoint.
-        for p in [
-            [0.0, 0.0, 2.0],
-            [1.0, 1.0, 2.0],
-            [2.0, 2.0, 2.0],
-            [0.0, 0.0, -1.0],
-        ] {
-            b.push(p);
-        }
-        let v = b.finish().unwrap();
+        let v = scattered(&[[0., 0., 2.], [1., 1., 2.], [2., 2., 2.], [0., 0., -1.]]);
         let pr = project(&v, Projection::Perspective).unwrap();
         assert_eq!(pr.unprojectable, 1);
         let [a, b, c] = [0, 1, 2].map(|i| pr.positions[i].unwrap());
@@ -129,11 +120,7 @@ mod tests {
 
     #[test]
     fn pixel_needs_a_grid() {
-        let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0; 3]);
-        for p in [[0.0, 0.0, 2.0], [1.0, 1.0, 2.0], [2.0, 0.0, 2.0]] {
-            b.push(p);
-        }
-        let v = b.finish().unwrap();
+        let v = scattered(&[[0.0, 0.0, 2.0], [1.0, 1.0, 2.0], [2.0, 0.0, 2.0]]);
         assert_eq!(
             project(&v, Projection::Pixel).unwrap_err(),
             ProjectionError::NotOrganized

@@ -429,7 +429,7 @@ impl TriMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::view::{InputKind, ViewBuilder};
+    use crate::view::{InputKind, ViewBuilder, scattered};
 
     /// 500 points on a slanted line, in double precision and rounded to
     /// single precision: both are one line, refused alike (the double ones
@@ -471,32 +471,15 @@ mod tests {
 
     #[test]
     fn duplicates_are_counted_and_collinear_is_an_error() {
-        let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0; 3]);
-        for p in [
-            [0.0, 0.0, 1.0],
-            [1.0, 0.0, 1.0],
-            [2.0, 0.0, 1.0],
-            [2.0, 0.0, 1.0],
-        ] {
-            b.push(p);
-        }
-        let v = b.finish().unwrap();
+        let v = scattered(&[[0., 0., 1.], [1., 0., 1.], [2., 0., 1.], [2., 0., 1.]]);
         let err = triangulate(&v, &Params::default()).unwrap_err();
         assert!(
             matches!(err, TriangulateError::Collinear { points: 4, .. }),
             "{err:?}"
         );
 
-        let mut b = ViewBuilder::new(InputKind::PlyPoints, [0.0; 3]);
-        for p in [
-            [0.0, 0.0, 1.0],
-            [1.0, 0.0, 1.0],
-            [0.0, 1.0, 1.0],
-            [0.0, 1.0, 1.0],
-        ] {
-            b.push(p);
-        }
-        let m = triangulate(&b.finish().unwrap(), &Params::default()).unwrap();
+        let v = scattered(&[[0., 0., 1.], [1., 0., 1.], [0., 1., 1.], [0., 1., 1.]]);
+        let m = triangulate(&v, &Params::default()).unwrap();
         assert_eq!(m.duplicates, 1);
         assert_eq!(m.triangles.len(), 1);
         m.sanity_check().unwrap();

@@ -236,14 +236,11 @@ pub fn train(
     params: &TrainParams,
     data: Vec<String>,
 ) -> Result<Model, TrainError> {
-    let artifacts = samples.iter().filter(|s| s.artifact).count();
-    let openings = samples.len() - artifacts;
-    if artifacts == 0 || openings == 0 {
-        return Err(TrainError::SingleClass {
+    let (artifacts, openings) = calibrate::both_classes(samples.iter().map(|s| s.artifact))
+        .map_err(|(artifacts, openings)| TrainError::SingleClass {
             artifacts,
             openings,
-        });
-    }
+        })?;
     // Inputs: transform, fill, standardize.
     let mut features = Vec::with_capacity(params.features.len());
     for &name in &params.features {
