@@ -143,7 +143,22 @@ pub fn fill_view(o: &ViewOutcome, params: &Params) -> Option<DepthFill> {
         continuity: None,
         repair: params.fill_small,
     }));
-    Some(fill(&depth, grid.width, grid.height, &regions))
+    // The sensor's shadow geometry, when its preset knows the baseline.
+    let shadow_scale = match (&o.view.depth, o.view.intrinsics) {
+        (Some(src), Some(k)) => src
+            .decoding
+            .sensor
+            .and_then(|s| s.baseline())
+            .map(|b| (k.fx * b[0]).abs()),
+        _ => None,
+    };
+    Some(fill_shadowed(
+        &depth,
+        grid.width,
+        grid.height,
+        &regions,
+        shadow_scale,
+    ))
 }
 
 /// Fills the regions to `repair` of the `width x height` raster `depth`
@@ -174,6 +189,20 @@ pub fn fill_view(o: &ViewOutcome, params: &Params) -> Option<DepthFill> {
 /// }
 /// ```
 pub fn fill(depth: &[f64], width: u32, height: u32, regions: &[Region]) -> DepthFill {
+    fill_shadowed(depth, width, height, regions, None)
+}
+
+/// [`fill`], and with `shadow_scale` (focal length x horizontal emitter
+/// baseline, pixels x metres: the sensor's shadow geometry) the pixels of a `far_side` region
+/// beyond the width of a cast shadow take the near layer's surface (they are the
+/// occluder's own, unlit or at grazing incidence).
+pub fn fill_shadowed(
+    depth: &[f64],
+    width: u32,
+    height: u32,
+    regions: &[Region],
+    shadow_scale: Option<f64>,
+) -> DepthFill {
     let (w, h) = (width as usize, height as usize);
     let valid = |i: usize| depth[i].is_finite() && depth[i] > 0.0;
     // Owner (region index + 1) of every invalid pixel strictly inside a region.
@@ -230,7 +259,7 @@ pub fn fill(depth: &[f64], width: u32, height: u32, regions: &[Region]) -> Depth
             front = next;
         }
         pixels.sort_unstable();
-        let (mode, values) = fill_region(depth, w, h, &pixels, region.continuity);
+        let (mode, values) = fill_region(depth, w, h, &pixels, region.continuity, shadow_scale);
         out.regions.push(RegionFill {
             hole: region.hole,
             mode,
@@ -421,7 +450,7 @@ fn layer_split(ring: &[RingPixel]) -> Option<f64> {
 /// c5 dv^2` (`du`, `dv` centred and scaled by the samples' extent), with a
 /// small ridge on every term but the constant, so that a line of samples gives
 /// no slope across it.
-fn surface(samples: &[(f64, f64, f64)], quadric: bool) -> Option<impl Fn(f64, f64) -> f64> {
+fn surface(samples: &[(f64, f64, f64)], quadric: bool) -> Option<impl Fn(f64, f64) -> f64 + use<>> {
     let n = samples.len() as f64;
     if samples.is_empty() {
         return None;
@@ -472,6 +501,7 @@ fn fill_region(
     h: usize,
     pixels: &[usize],
     continuity: Option<f64>,
+    shadow_scale: Option<f64>,
 ) -> (Mode, Vec<(u32, f64)>) {
     let ring = ring(depth, w, h, pixels);
     let split = layer_split(&ring).filter(|_| continuity.is_none_or(|c| c < CONTINUITY));
@@ -503,18 +533,108 @@ fn fill_region(
         fixed.insert(p.index, p.q - fit(u, v));
     }
     let residual = membrane(pixels, w, h, &fixed);
+    let near = match (split, shadow_scale) {
+        (Some(t), Some(scale)) => occluder_side(&ring, pixels, w, h, t, scale),
+        _ => None,
+    };
     let values = pixels
         .iter()
         .zip(residual)
-        .filter_map(|(&i, r)| {
+        .enumerate()
+        .filter_map(|(k, (&i, r))| {
             let (u, v) = uv(i);
-            let q = (fit(u, v) + r).clamp(0.5 * qmin, 2.0 * qmax);
+            let q = match &near {
+                Some((side, near_fit, lo, hi)) if side[k] => near_fit(u, v).clamp(*lo, *hi),
+                _ => (fit(u, v) + r).clamp(0.5 * qmin, 2.0 * qmax),
+            };
             let z = 1.0 / q;
             (z.is_finite() && z > 0.0).then_some((i as u32, z))
         })
         .collect();
     (mode, values)
 }
+
+/// Pixels of a shadow region wider than its cast shadow can be: the sensor's
+/// emitter casts a shadow `shadow_scale (q_near - q_far)` pixels wide beside a
+/// depth step (`shadow_scale` = focal length x baseline, pixels x metres), so a
+/// pixel farther than that (plus [`SHADOW_SLACK`]) from the far rim in
+/// 4-neighbour steps through the region (a cast shadow's pixel has one within
+/// that width along its row) lies on the occluder's own surface
+/// (unlit, or seen at grazing incidence). Returns which pixels, and the plane
+/// fitted to the near layer's ring that fills them (with its clamp range);
+/// `None` when no pixel is beyond the width or the near ring is too small.
+#[allow(clippy::type_complexity)]
+fn occluder_side(
+    ring: &[RingPixel],
+    pixels: &[usize],
+    w: usize,
+    h: usize,
+    split: f64,
+    shadow_scale: f64,
+) -> Option<(Vec<bool>, Box<dyn Fn(f64, f64) -> f64>, f64, f64)> {
+    let mean = |near: bool| {
+        let q: Vec<f64> = ring
+            .iter()
+            .filter(|p| p.rim && (p.q >= split) == near)
+            .map(|p| p.q)
+            .collect();
+        (!q.is_empty()).then(|| q.iter().sum::<f64>() / q.len() as f64)
+    };
+    let width = shadow_scale * (mean(true)? - mean(false)?) + SHADOW_SLACK;
+    // Breadth-first 4-neighbour steps from the far rim into the region: a cast
+    // shadow pixel has a far-rim pixel within `width` along its row, so a pixel
+    // farther than that in steps cannot be one.
+    let [u0, v0, u1, v1] = bbox(pixels, w, h, 1);
+    let bw = u1 - u0 + 1;
+    let inside_box = |j: usize| {
+        let (u, v) = (j % w, j / w);
+        (u0..=u1).contains(&u) && (v0..=v1).contains(&v)
+    };
+    let at = |j: usize| (j / w - v0) * bw + (j % w - u0);
+    let mut slot = vec![u32::MAX; bw * (v1 - v0 + 1)];
+    for (k, &i) in pixels.iter().enumerate() {
+        slot[at(i)] = k as u32;
+    }
+    let mut dist = vec![u32::MAX; pixels.len()];
+    // Far-rim pixels first (step 0), then the region pixels as they are reached.
+    let mut queue: std::collections::VecDeque<(usize, u32)> = ring
+        .iter()
+        .filter(|p| p.rim && p.q < split)
+        .map(|p| (p.index, 0))
+        .collect();
+    while let Some((i, d)) = queue.pop_front() {
+        for j in neighbours4(i, w, h).into_iter().flatten() {
+            if !inside_box(j) {
+                continue;
+            }
+            let s = slot[at(j)];
+            if s != u32::MAX && dist[s as usize] == u32::MAX {
+                dist[s as usize] = d + 1;
+                queue.push_back((j, d + 1));
+            }
+        }
+    }
+    let side: Vec<bool> = dist.iter().map(|&d| f64::from(d) > width).collect();
+    if !side.iter().any(|&b| b) {
+        return None;
+    }
+    let near: Vec<(f64, f64, f64)> = ring
+        .iter()
+        .filter(|p| p.q >= split)
+        .map(|p| ((p.index % w) as f64, (p.index / w) as f64, p.q))
+        .collect();
+    if near.len() < 3 {
+        return None;
+    }
+    let (lo, hi) = near.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(p.2), b.max(p.2))
+    });
+    let fit = surface(&near, false)?;
+    Some((side, Box::new(fit), 0.5 * lo, 2.0 * hi))
+}
+
+/// Pixels of slack on the cast shadow's width (Kinect edges fatten by a few).
+pub const SHADOW_SLACK: f64 = 2.0;
 
 /// The harmonic function on `pixels` (4-neighbour Laplacian) taking the values
 /// `fixed` at the neighbouring pixels listed there, free (Neumann) toward every
@@ -668,6 +788,50 @@ mod tests {
         assert_eq!(f.regions[0].mode, Mode::Membrane);
         let (i, z) = f.values[f.values.len() / 2];
         assert!(z < wall(i as usize % w) - 0.1, "{z}");
+    }
+
+    #[test]
+    fn a_region_wider_than_its_cast_shadow_is_partly_the_occluder() {
+        // Wall at 3 m, occluder at 1.5 m from column 40 on; columns 25-39
+        // invalid: 25-33 its cast shadow on the wall, 34-39 its own unlit side.
+        // shadow_scale 21.3 px m: 21.3 (1/1.5 - 1/3) = 7.1 px, + 2 slack: 9.1.
+        let (w, h) = (64usize, 40usize);
+        let mut depth = vec![0.0; w * h];
+        for v in 0..h {
+            for u in 0..w {
+                depth[v * w + u] = if u >= 40 {
+                    1.5
+                } else if (25..40).contains(&u) {
+                    f64::NAN
+                } else {
+                    3.0
+                };
+            }
+        }
+        // the region spans every row: its only far rim is column 24
+        let r = Region {
+            hole: Some(1),
+            loops: vec![square(24.0, -1.0, 40.0, 40.0)],
+            continuity: Some(0.0),
+            repair: true,
+        };
+        let split = fill_shadowed(
+            &depth,
+            w as u32,
+            h as u32,
+            std::slice::from_ref(&r),
+            Some(21.3),
+        );
+        assert_eq!(split.regions[0].mode, Mode::FarSide);
+        assert_eq!(split.values.len(), 15 * 40);
+        for &(i, z) in &split.values {
+            let u = i as usize % w;
+            let want = if u <= 33 { 3.0 } else { 1.5 };
+            assert!((z - want).abs() < 1e-6, "column {u}: {z}");
+        }
+        // Without the shadow geometry the whole region is the far wall.
+        let all = fill(&depth, w as u32, h as u32, &[r]);
+        assert!(all.values.iter().all(|&(_, z)| (z - 3.0).abs() < 1e-6));
     }
 
     #[test]
