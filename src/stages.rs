@@ -271,6 +271,7 @@ fn hole_cues(d: &DetectedView, hole: &Hole, contour: &[P3], config: &Config) -> 
         perimeter: hole.perimeter,
         area: hole.area,
         viewpoint: vp,
+        viewpoint_known: d.view.viewpoint_known,
     };
     let mut empty = None;
     let domain = stored_or(&d.domain, &mut empty, || Domain::new(Vec::new()));

@@ -319,3 +319,28 @@ fn the_shipped_model_is_rebuilt_byte_for_byte_by_its_documented_training_command
         "the training command gives another model:\n{rebuilt}"
     );
 }
+
+/// The dragon sample is a Cyberware range grid with no recorded viewpoint (one
+/// is assumed 2.5 m away); its two holes are occlusion shadows at 70 mm depth
+/// steps (data/real_labels.tsv). In footprints of its 1 mm grid the step is
+/// seen on both sides of both holes (the occluder nearer across from the far
+/// rim, the far surface across from the occluder's); a 2 % range tolerance
+/// (50 mm) saw it on 15 % of hole 1's rays.
+#[test]
+fn depth_relation_on_a_range_grid_with_an_assumed_viewpoint_sees_the_shadows_steps() {
+    let o = run(&["detect", &data("dragonStandRight_48.ply"), "--report", "-"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let view = &v["views"][0];
+    assert_eq!(view["viewpoint_known"], false);
+    let holes = view["holes"].as_array().unwrap();
+    assert_eq!(holes.len(), 2);
+    for h in holes {
+        let f = &h["features"];
+        let (near, far) = (
+            f["nearer_share"].as_f64().unwrap(),
+            f["farther_share"].as_f64().unwrap(),
+        );
+        assert!(near > 0.25 && far > 0.25, "hole {}: {near} {far}", h["id"]);
+    }
+}

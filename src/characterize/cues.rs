@@ -28,6 +28,18 @@ pub const ROUGHNESS_SCALES: [usize; 3] = [1, 4, 16];
 /// below the steps the depth-jump rule cuts at).
 pub const DEPTH_TOLERANCE: f64 = 0.02;
 
+/// With an assumed viewpoint (a range grid with no recorded scanner position),
+/// the far side counts as nearer or farther than the rim when reaching it takes
+/// a slope of more than this many sampling footprints per contour spacing
+/// crossed: the far side's range is off by more than `FOOTPRINT_TOLERANCE x
+/// footprint x max(1, d / h)`, `d` the 2D distance crossed, `h` the contour's
+/// 2D spacing and the footprint its 3D spacing. 3 is the long-edge rule's
+/// `alpha`: a surface that steep is one the detector itself cuts. A range
+/// tolerance would depend on the assumed distance (2 % of 2.5 m is 50 mm, 50
+/// footprints of a Cyberware grid), and a flat footprint tolerance on the tilt
+/// of the surface across the hole.
+pub const FOOTPRINT_TOLERANCE: f64 = 3.0;
+
 /// At most this many contour points (evenly spaced) cast a ray across the hole.
 pub const MAX_RAYS: usize = 256;
 
@@ -53,6 +65,62 @@ pub struct HoleGeometry<'a> {
     pub area: f64,
     /// The viewpoint, for the orientation of PCA normals.
     pub viewpoint: P3,
+    /// Whether the viewpoint is known (false: assumed, as for a range grid with
+    /// no scanner position): the depth relation then uses
+    /// [`DepthTolerance::Footprint`].
+    pub viewpoint_known: bool,
+}
+
+/// How far the far side's range must be from the rim's to count as nearer or
+/// farther ([`depth_relation`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DepthTolerance {
+    /// A share of the rim's range ([`DEPTH_TOLERANCE`]): the viewpoint is known.
+    Relative(f64),
+    /// `factor x footprint x max(1, d / h)` in scene units, `footprint` the
+    /// sampling spacing in 3D ([`FOOTPRINT_TOLERANCE`]): the viewpoint is
+    /// assumed, so ranges are comparable but their scale is not.
+    Footprint {
+        /// Footprints per contour spacing crossed.
+        factor: f64,
+        /// The sampling spacing, scene units.
+        footprint: f64,
+    },
+}
+
+impl DepthTolerance {
+    /// The tolerance of one hole: relative with a known viewpoint, else in
+    /// footprints of the contour's median 3D spacing (relative when that is
+    /// not measurable).
+    pub fn for_hole(contour: &[P3], viewpoint_known: bool) -> DepthTolerance {
+        if viewpoint_known {
+            return DepthTolerance::Relative(DEPTH_TOLERANCE);
+        }
+        let n = contour.len();
+        let mut spacing: Vec<f64> = (0..n)
+            .map(|i| dist(&contour[i], &contour[(i + 1) % n]))
+            .filter(|d| d.is_finite() && *d > 0.0)
+            .collect();
+        match median(&mut spacing) {
+            Some(footprint) => DepthTolerance::Footprint {
+                factor: FOOTPRINT_TOLERANCE,
+                footprint,
+            },
+            None => DepthTolerance::Relative(DEPTH_TOLERANCE),
+        }
+    }
+
+    /// The signed difference of `range` from `rim`, in tolerances: below -1
+    /// nearer, above 1 farther. `crossed` is the 2D distance from the rim point,
+    /// `h` the contour's 2D spacing.
+    fn excess(self, range: f64, rim: f64, crossed: f64, h: f64) -> f64 {
+        match self {
+            DepthTolerance::Relative(t) => (range - rim) / (rim.abs() * t),
+            DepthTolerance::Footprint { factor, footprint } => {
+                (range - rim) / (factor * footprint * (crossed / h).max(1.0))
+            }
+        }
+    }
 }
 
 /// The cues of one hole (`None`: not measurable).
@@ -252,9 +320,11 @@ pub fn roughness(p: &[P2], k: usize) -> Option<f64> {
 /// The depth relation across the hole.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct DepthRelation {
-    /// Share of rays whose far side is nearer than the rim by [`DEPTH_TOLERANCE`].
+    /// Share of rays whose far side is nearer than the rim by more than the
+    /// [`DepthTolerance`].
     pub nearer_share: Option<f64>,
-    /// Share of rays whose far side is farther than the rim by [`DEPTH_TOLERANCE`].
+    /// Share of rays whose far side is farther than the rim by more than the
+    /// [`DepthTolerance`].
     pub farther_share: Option<f64>,
     /// Median relative range difference over the rays that hit.
     pub median_range_diff: Option<f64>,
@@ -280,8 +350,15 @@ fn median(v: &mut [f64]) -> Option<f64> {
 /// The step is half the contour's median 2D spacing `h`; a kept point "is hit"
 /// when it lies within `0.75 h` of the ray and more than `2 h` from the ray's
 /// start (so the rim's own neighbours do not count); a ray that leaves the
-/// contour's bounding box (grown by `h`) hits nothing. Shares are over all rays.
-pub fn depth_relation(contour_2d: &[P2], ranges: &[f64], domain: &Domain) -> DepthRelation {
+/// contour's bounding box (grown by `h`) hits nothing. Shares are over all rays;
+/// `tolerance` says when a hit is nearer or farther (the median range
+/// difference is relative either way).
+pub fn depth_relation(
+    contour_2d: &[P2],
+    ranges: &[f64],
+    domain: &Domain,
+    tolerance: DepthTolerance,
+) -> DepthRelation {
     let n = contour_2d.len();
     if n < 5 || ranges.len() != n {
         return DepthRelation::default();
@@ -329,10 +406,11 @@ pub fn depth_relation(contour_2d: &[P2], ranges: &[f64], domain: &Domain) -> Dep
             };
             if dist(&pos, &start) > 2.0 * h {
                 let diff = (range - rim) / rim.abs();
-                if diff.is_finite() {
-                    if diff < -DEPTH_TOLERANCE {
+                let excess = tolerance.excess(range, rim, dist(&pos, &start), h);
+                if diff.is_finite() && excess.is_finite() {
+                    if excess < -1.0 {
                         nearer += 1;
-                    } else if diff > DEPTH_TOLERANCE {
+                    } else if excess > 1.0 {
                         farther += 1;
                     }
                     diffs.push(diff);
@@ -397,7 +475,8 @@ pub fn compute(g: &HoleGeometry<'_>, domain: &Domain, params: &Params) -> Cues {
         let [k1, k4, k16] = ROUGHNESS_SCALES.map(|k| roughness(&r2, k));
         (c.roughness_1, c.roughness_4, c.roughness_16) = (k1, k4, k16);
     }
-    let rel = depth_relation(g.contour_2d, g.ranges, domain);
+    let tolerance = DepthTolerance::for_hole(g.contour, g.viewpoint_known);
+    let rel = depth_relation(g.contour_2d, g.ranges, domain, tolerance);
     c.nearer_share = rel.nearer_share;
     c.farther_share = rel.farther_share;
     c.median_range_diff = rel.median_range_diff;
@@ -408,6 +487,8 @@ pub fn compute(g: &HoleGeometry<'_>, domain: &Domain, params: &Params) -> Cues {
 mod tests {
     use super::*;
     use std::f64::consts::TAU;
+
+    const REL: DepthTolerance = DepthTolerance::Relative(DEPTH_TOLERANCE);
 
     fn circle(n: usize, r: f64) -> Vec<P2> {
         (0..n)
@@ -467,7 +548,7 @@ mod tests {
         assert_eq!(roughness(&[[0.0, 0.0]; 2], 1), None);
         let d = Domain::new(Vec::new());
         assert_eq!(
-            depth_relation(&circle(32, 1.0), &[1.0; 32], &d).median_range_diff,
+            depth_relation(&circle(32, 1.0), &[1.0; 32], &d, REL).median_range_diff,
             None
         );
         let g = HoleGeometry {
@@ -478,6 +559,7 @@ mod tests {
             perimeter: f64::NAN,
             area: 1.0,
             viewpoint: [0.0; 3],
+            viewpoint_known: true,
         };
         let c = compute(&g, &d, &Params::default());
         assert_eq!(c.perimeter, None);
@@ -506,17 +588,17 @@ mod tests {
     fn depth_relation_sees_the_background_through_an_opening_and_the_occluder_across_a_shadow() {
         // Opening: the rim is the near surface, the island seen through is farther.
         let (c, d) = disk_scene(12.0, 6.0, 2.0, 4.0);
-        let rel = depth_relation(&c, &[2.0; 80], &d);
+        let rel = depth_relation(&c, &[2.0; 80], &d, REL);
         assert!(rel.farther_share.unwrap() > 0.9, "{rel:?}");
         assert!(rel.median_range_diff.unwrap() > 0.5);
         // Shadow: the rim is on the far wall, the occluder inside is nearer.
         let (c, d) = disk_scene(12.0, 6.0, 4.0, 2.0);
-        let rel = depth_relation(&c, &[4.0; 80], &d);
+        let rel = depth_relation(&c, &[4.0; 80], &d, REL);
         assert!(rel.nearer_share.unwrap() > 0.9, "{rel:?}");
         assert!(rel.median_range_diff.unwrap() < -0.3);
         // Dropout: nothing inside, the far side is the same surface.
         let (c, d) = disk_scene(12.0, 0.0, 3.0, 3.0);
-        let rel = depth_relation(&c, &[3.0; 80], &d);
+        let rel = depth_relation(&c, &[3.0; 80], &d, REL);
         assert_eq!(rel.nearer_share, Some(0.0));
         assert_eq!(rel.farther_share, Some(0.0));
         assert!(rel.median_range_diff.unwrap().abs() < 1e-12);
@@ -524,8 +606,73 @@ mod tests {
         // the 2h exclusion keeps them off the rim's own neighbours.
         let mut cw = c.clone();
         cw.reverse();
-        let rel = depth_relation(&cw, &[3.0; 80], &d);
+        let rel = depth_relation(&cw, &[3.0; 80], &d, REL);
         assert_eq!(rel.nearer_share, Some(0.0));
+    }
+
+    /// A Cyberware-like range grid seen from an assumed viewpoint 100 units
+    /// away, footprint 0.01 per unit of the 2D domain: kept points outside a
+    /// disk of radius 6 at range `range(x, y)`; the contour and its ranges.
+    fn grid_hole(range: impl Fn(f64, f64) -> f64) -> (Vec<P2>, Vec<f64>, Domain) {
+        let mut pts = Vec::new();
+        for y in -20..=20 {
+            for x in -20..=20 {
+                let p = [x as f64, y as f64];
+                if p[0].hypot(p[1]) >= 6.0 {
+                    pts.push((p, range(p[0], p[1])));
+                }
+            }
+        }
+        // 38 points: a 2D spacing of 0.99, one footprint in 3D.
+        let c = circle(38, 6.0);
+        let r = c.iter().map(|p| range(p[0], p[1])).collect();
+        (c, r, Domain::new(pts))
+    }
+
+    #[test]
+    fn footprint_tolerance_sees_a_step_the_range_tolerance_misses_and_ignores_a_tilt() {
+        let fp = DepthTolerance::Footprint {
+            factor: FOOTPRINT_TOLERANCE,
+            footprint: 0.01,
+        };
+        // A shadow at a 0.8-unit step (80 footprints, 0.8 % of the range): the
+        // left half is the occluder, the right half the surface behind it.
+        let (c, r, d) = grid_hole(|x, _| if x < 0.0 { 100.0 } else { 100.8 });
+        let rel = depth_relation(&c, &r, &d, REL);
+        assert_eq!((rel.nearer_share, rel.farther_share), (Some(0.0), Some(0.0)));
+        let rel = depth_relation(&c, &r, &d, fp);
+        let (near, far) = (rel.nearer_share.unwrap(), rel.farther_share.unwrap());
+        assert!(near > 0.2 && far > 0.2, "{rel:?}");
+        // A dropout on a surface tilted at one footprint of range per unit
+        // crossed (45 degrees): the same surface across, whatever the width.
+        let (c, r, d) = grid_hole(|x, y| 100.0 + 0.01 * (x + y) / 2f64.sqrt());
+        let rel = depth_relation(&c, &r, &d, fp);
+        assert_eq!((rel.nearer_share, rel.farther_share), (Some(0.0), Some(0.0)));
+        // Steeper than three footprints per unit: a surface the long-edge rule
+        // cuts, so a step.
+        let (c, r, d) = grid_hole(|x, y| 100.0 + 0.06 * (x + y) / 2f64.sqrt());
+        let rel = depth_relation(&c, &r, &d, fp);
+        assert!(rel.farther_share.unwrap() > 0.2, "{rel:?}");
+    }
+
+    #[test]
+    fn footprint_tolerance_comes_from_the_contour_spacing_when_the_viewpoint_is_assumed() {
+        let c3: Vec<P3> = circle(40, 1.0).iter().map(|p| [p[0], p[1], 5.0]).collect();
+        assert_eq!(
+            DepthTolerance::for_hole(&c3, true),
+            DepthTolerance::Relative(DEPTH_TOLERANCE)
+        );
+        let DepthTolerance::Footprint { factor, footprint } = DepthTolerance::for_hole(&c3, false)
+        else {
+            panic!("assumed viewpoint: footprint tolerance");
+        };
+        assert_eq!(factor, FOOTPRINT_TOLERANCE);
+        assert!((footprint - 2.0 * (std::f64::consts::PI / 40.0).sin()).abs() < 1e-12);
+        // No measurable spacing: back to the relative tolerance.
+        assert_eq!(
+            DepthTolerance::for_hole(&[[1.0; 3]; 4], false),
+            DepthTolerance::Relative(DEPTH_TOLERANCE)
+        );
     }
 
     #[test]
@@ -544,6 +691,7 @@ mod tests {
             perimeter: 0.4 * std::f64::consts::PI,
             area: 0.04 * std::f64::consts::PI,
             viewpoint: [0.0; 3],
+            viewpoint_known: true,
         };
         let c = compute(&g, &Domain::new(Vec::new()), &Params::default());
         assert!(c.planarity.unwrap() < 1e-12);
