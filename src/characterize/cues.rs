@@ -639,7 +639,10 @@ mod tests {
         // left half is the occluder, the right half the surface behind it.
         let (c, r, d) = grid_hole(|x, _| if x < 0.0 { 100.0 } else { 100.8 });
         let rel = depth_relation(&c, &r, &d, REL);
-        assert_eq!((rel.nearer_share, rel.farther_share), (Some(0.0), Some(0.0)));
+        assert_eq!(
+            (rel.nearer_share, rel.farther_share),
+            (Some(0.0), Some(0.0))
+        );
         let rel = depth_relation(&c, &r, &d, fp);
         let (near, far) = (rel.nearer_share.unwrap(), rel.farther_share.unwrap());
         assert!(near > 0.2 && far > 0.2, "{rel:?}");
@@ -647,7 +650,10 @@ mod tests {
         // crossed (45 degrees): the same surface across, whatever the width.
         let (c, r, d) = grid_hole(|x, y| 100.0 + 0.01 * (x + y) / 2f64.sqrt());
         let rel = depth_relation(&c, &r, &d, fp);
-        assert_eq!((rel.nearer_share, rel.farther_share), (Some(0.0), Some(0.0)));
+        assert_eq!(
+            (rel.nearer_share, rel.farther_share),
+            (Some(0.0), Some(0.0))
+        );
         // Steeper than three footprints per unit: a surface the long-edge rule
         // cuts, so a step.
         let (c, r, d) = grid_hole(|x, y| 100.0 + 0.06 * (x + y) / 2f64.sqrt());
