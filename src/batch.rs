@@ -104,7 +104,17 @@ fn has_glob_chars(s: &str) -> bool {
     s.contains(['*', '?', '['])
 }
 
+/// Whether a folder's file `p` is an input: a supported extension, a PNG
+/// holding depth, and not a label image of `lacuna synth` (`NAME.labels.pgm`,
+/// region ids beside the scene's depth map), so that a folder `lacuna synth`
+/// wrote is read as it is.
 fn wanted(p: &Path) -> bool {
+    let name = p
+        .file_name()
+        .map(|n| n.to_string_lossy().to_ascii_lowercase());
+    if name.is_some_and(|n| n.ends_with(".labels.pgm")) {
+        return false;
+    }
     let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
     if ext.eq_ignore_ascii_case("png") {
         return png_holds_depth(p);

@@ -15,7 +15,7 @@
 //!
 //! All channels are bounded: memory stays within a few views whatever the batch.
 
-use std::collections::{BTreeMap, HashSet};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -230,6 +230,33 @@ fn stem(input: &Input) -> String {
     }
 }
 
+/// The name each input's outputs take in an output folder: its stem, or its
+/// whole file name where inputs of other formats share the stem (the
+/// `scene.exr` and `scene.ply` of one `lacuna synth` scene write
+/// `scene.exr.ply` and `scene.ply.ply`). Names can still clash (the same file
+/// name in two folders): [`Job::check_dest`] refuses them.
+fn output_names(inputs: &[Input]) -> Vec<String> {
+    let file_name = |i: &Input| match i {
+        Input::Path(p) => p.file_name().map(|n| n.to_string_lossy().into_owned()),
+        Input::Stdin => None,
+    };
+    let stems: Vec<String> = inputs.iter().map(stem).collect();
+    let files: Vec<Option<String>> = inputs.iter().map(file_name).collect();
+    let mut count: HashMap<&str, usize> = HashMap::new();
+    for s in stems.iter().chain(files.iter().flatten()) {
+        *count.entry(s).or_default() += 1;
+    }
+    stems
+        .iter()
+        .zip(&files)
+        .map(|(s, f)| match f {
+            // The whole file name where it tells the inputs apart.
+            Some(f) if count[s.as_str()] > 1 && count[f.as_str()] == 1 => f.clone(),
+            _ => s.clone(),
+        })
+        .collect()
+}
+
 /// An output kind: its command-line flag and file extension.
 struct OutputKind {
     flag: &'static str,
@@ -283,8 +310,9 @@ impl Job {
                 "--png - cannot share standard output with -o - or --report -".into(),
             ));
         }
-        self.check_dest(self.png.as_ref(), &PNG, several)?;
-        self.check_dest(self.ply.as_ref(), &PLY, several)?;
+        let names = output_names(&self.inputs);
+        self.check_dest(self.png.as_ref(), &PNG, several, &names)?;
+        self.check_dest(self.ply.as_ref(), &PLY, several, &names)?;
         self.check_fill(several)?;
         crate::plan::check(&self.inputs, &self.planned_outputs())
             .map_err(|e| RunError::Outputs(e.to_string()))
@@ -306,6 +334,7 @@ impl Job {
             out.push(planned("--report", r, false));
         }
         let split = self.config.read.split_by == io::SplitBy::Source;
+        let names = output_names(&self.inputs);
         for (file, input) in self.inputs.iter().enumerate() {
             // Only LAS/LAZ inputs have several views (one per point source id).
             let views = split
@@ -314,7 +343,7 @@ impl Job {
                     Input::Stdin => false,
                 };
             for (dest, kind) in [(self.ply.as_ref(), &PLY), (self.png.as_ref(), &PNG)] {
-                if let Ok(Some(t)) = self.output_target(dest, kind, file, None, 1) {
+                if let Ok(Some(t)) = self.output_target(dest, kind, &names[file], None, 1) {
                     out.push(planned(kind.flag, &t, views));
                 }
             }
@@ -402,12 +431,14 @@ impl Job {
         }
     }
 
-    /// Checks one file destination against the inputs.
+    /// Checks one file destination against the inputs (`names`: their
+    /// [`output_names`]).
     fn check_dest(
         &self,
         dest: Option<&PlyOutput>,
         kind: &OutputKind,
         several: bool,
+        names: &[String],
     ) -> Result<(), RunError> {
         let OutputKind { flag, ext } = kind;
         match dest {
@@ -415,17 +446,16 @@ impl Job {
                 "{flag} - takes a single input; give {flag} DIR for several"
             ))),
             Some(PlyOutput::File(p)) if several => Err(RunError::Outputs(format!(
-                "{}: several inputs need {flag} to name a folder",
+                "{}: several inputs need {flag} to name a folder (an existing one, or a path ending in /)",
                 p.display()
             ))),
             Some(PlyOutput::Dir(_)) => {
                 let mut seen = HashSet::new();
-                for i in &self.inputs {
-                    if !seen.insert(stem(i)) {
+                for (i, name) in self.inputs.iter().zip(names) {
+                    if !seen.insert(name) {
                         return Err(RunError::Outputs(format!(
-                            "{}: two inputs would write the same output name '{}.{ext}'",
+                            "{}: two inputs would write the same output name '{name}.{ext}'",
                             i.display_name(),
-                            stem(i)
                         )));
                     }
                 }
@@ -435,13 +465,14 @@ impl Job {
         }
     }
 
-    /// Where the `kind` output of view `name` of input `file` goes, for
-    /// destination `dest` (`None`: no such output).
+    /// Where the `kind` output of view `name` of the input whose
+    /// [`output_names`] entry is `file_name` goes, for destination `dest`
+    /// (`None`: no such output).
     fn output_target(
         &self,
         dest: Option<&PlyOutput>,
         kind: &OutputKind,
-        file: usize,
+        file_name: &str,
         name: Option<&str>,
         views: usize,
     ) -> Result<Option<Target>, String> {
@@ -458,7 +489,7 @@ impl Job {
             (Some(PlyOutput::File(p)), None) => Some(Target::Path(p.clone())),
             (Some(PlyOutput::File(p)), Some(n)) => Some(Target::Path(with_view_name(p, n, ext))),
             (Some(PlyOutput::Dir(d)), n) => {
-                let base = d.join(format!("{}.{ext}", stem(&self.inputs[file])));
+                let base = d.join(format!("{file_name}.{ext}"));
                 Some(Target::Path(match n {
                     Some(n) => with_view_name(&base, n, ext),
                     None => base,
@@ -615,11 +646,12 @@ fn class_index(c: Class) -> usize {
     }
 }
 
-/// Finishes one input: writes its PLY files and returns its report bytes, or the
-/// error line.
+/// Finishes one input: writes its PLY files (named `out_name`, its
+/// [`output_names`] entry) and returns its report bytes, or the error line.
 fn finish_file(
     job: &Job,
     file: usize,
+    out_name: &str,
     slot: FileSlot,
     sink: &mut Sink<'_>,
 ) -> Result<(), RunError> {
@@ -648,7 +680,7 @@ fn finish_file(
                 let mut fills = Vec::new();
                 for (k, o) in views.iter().enumerate() {
                     let target = |dest: Option<&PlyOutput>, kind: &OutputKind| {
-                        job.output_target(dest, kind, file, o.view.name.as_deref(), views.len())
+                        job.output_target(dest, kind, out_name, o.view.name.as_deref(), views.len())
                             .map_err(|e| format!("{input}: {e}"))
                     };
                     if let Some(t) = target(job.ply.as_ref(), &PLY)? {
@@ -925,6 +957,7 @@ fn characterizer(
 /// returned.
 pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunError> {
     job.check_outputs()?;
+    let names = output_names(&job.inputs);
     for dest in [&job.ply, &job.png, &job.fill] {
         if let Some(PlyOutput::Dir(d)) = dest {
             std::fs::create_dir_all(d).map_err(|source| io::atomic::WriteError {
@@ -1027,7 +1060,7 @@ pub fn run(job: &Job, log: &mut dyn FnMut(Event<'_>)) -> Result<RunSummary, RunE
             while files.get(&next).is_some_and(FileSlot::done) {
                 let slot = files.remove(&next).unwrap_or_default();
                 if report_error.is_none()
-                    && let Err(e) = finish_file(job, next, slot, &mut sink)
+                    && let Err(e) = finish_file(job, next, &names[next], slot, &mut sink)
                 {
                     report_error = Some(e);
                 }

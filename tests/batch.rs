@@ -217,3 +217,109 @@ fn a_read_only_output_folder_stops_the_batch_before_the_first_input() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(outputs(&out).len(), 3);
 }
+
+/// Issue 16 item 3: `-o name.ply` or `--png name.png` with several inputs is an
+/// error that writes nothing (not a new folder called `name.ply`), while `-o
+/// out` (no extension) still makes a folder.
+#[test]
+fn an_output_file_name_with_several_inputs_is_an_error() {
+    let dir = common::tempdir();
+    make_batch(dir.path(), 2);
+    let scans = dir.path().join("scan00.ply");
+    let other = dir.path().join("scan01.ply");
+    for (flag, name) in [("-o", "name.ply"), ("--png", "name.png")] {
+        let target = dir.path().join(name);
+        let o = common::run(&[
+            "detect",
+            common::s(&scans),
+            common::s(&other),
+            flag,
+            common::s(&target),
+        ]);
+        let err = common::stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("several inputs need {flag} to name a folder")),
+            "{err}"
+        );
+        assert!(!target.exists(), "{flag} {name} was created");
+    }
+    let out = dir.path().join("out");
+    common::run_ok(&[
+        "detect",
+        common::s(&scans),
+        common::s(&other),
+        "-o",
+        common::s(&out),
+    ]);
+    assert_eq!(outputs(&out), ["scan00.ply", "scan01.ply"]);
+}
+
+/// Issue 16 item 3: a folder written by `lacuna synth` is given to `detect` as
+/// it is: its label images (`NAME.labels.pgm`) are no inputs, and the depth map
+/// and the points of one scene (`NAME.exr`, `NAME.ply`) write `NAME.exr.ply`
+/// and `NAME.ply.ply` (PNGs likewise) instead of being refused as a clash; the
+/// report then scores with `lacuna eval`. The same file name in two folders is
+/// still refused, naming the output.
+#[test]
+fn a_synth_folder_is_detected_as_it_is() {
+    let dir = common::tempdir();
+    let scenes = dir.path().join("scenes");
+    let s = common::s(&scenes);
+    common::run_ok(&[
+        "synth", "--out", s, "--count", "2", "--width", "64", "--height", "48",
+    ]);
+    let out = dir.path().join("out");
+    let report = dir.path().join("r.jsonl");
+    let o = common::run_ok(&[
+        "detect",
+        s,
+        "-o",
+        common::s(&out),
+        "--png",
+        common::s(&out),
+        "--report",
+        common::s(&report),
+    ]);
+    let err = common::stderr(&o);
+    assert!(!err.contains("labels.pgm"), "a label image was read: {err}");
+    assert!(
+        err.lines()
+            .last()
+            .unwrap()
+            .starts_with("4 files (0 failed)"),
+        "{err}"
+    );
+    let mut expected = Vec::new();
+    for scene in ["scene-00000", "scene-00001"] {
+        for ext in ["exr.ply", "exr.png", "ply.ply", "ply.png"] {
+            expected.push(format!("{scene}.{ext}"));
+        }
+    }
+    assert_eq!(outputs(&out), expected);
+    let eval = common::run_ok(&["eval", "--data", s, "--reports", common::s(&report)]);
+    let table = common::stdout(&eval);
+    assert!(
+        table.contains("== exr: 2 scenes") && table.contains("== ply: 2 scenes"),
+        "{table}"
+    );
+
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir(d).unwrap();
+        std::fs::write(d.join("x.ply"), plane(30, 0.05)).unwrap();
+    }
+    let o = common::run(&[
+        "detect",
+        common::s(&a.join("x.ply")),
+        common::s(&b.join("x.ply")),
+        "-o",
+        common::s(&dir.path().join("o2")),
+    ]);
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("two inputs would write the same output name 'x.ply'"),
+        "{err}"
+    );
+}

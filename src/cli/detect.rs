@@ -37,8 +37,9 @@ pub struct DetectArgs {
     #[arg(long)]
     pub no_progress: bool,
 
-    /// Annotated PLY output: a file, `-` for standard output, or a folder (for
-    /// several inputs, or when it exists as a folder) [default: no PLY].
+    /// Annotated PLY output: a file (one input), `-` for standard output, or a
+    /// folder (an existing one, a path ending in `/`, or for several inputs a
+    /// path without an extension) [default: no PLY].
     #[arg(short, long, value_name = "OUT")]
     pub output: Option<String>,
 
@@ -136,7 +137,7 @@ pub fn build_job(a: &DetectArgs) -> Result<Job> {
         let p = PathBuf::from(o);
         if o == "-" {
             PlyOutput::Stdout
-        } else if inputs.len() > 1 || p.is_dir() || o.ends_with('/') {
+        } else if p.is_dir() || o.ends_with('/') || (inputs.len() > 1 && p.extension().is_none()) {
             PlyOutput::Dir(p)
         } else {
             PlyOutput::File(p)
