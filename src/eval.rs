@@ -129,6 +129,67 @@ pub struct MatchedHole {
     /// Every region this contour gives at least [`MIN_VOTES`] votes (it detects
     /// them all, for the recall).
     pub bordered: Vec<u32>,
+    /// The cross-view evidence's verdict (`detect --poses`): `artifact`,
+    /// `opening` or `none`; null without evidence.
+    #[serde(default)]
+    pub verdict: Option<String>,
+}
+
+/// The cross-view evidence's verdicts against the labels (reports of `detect
+/// --poses`): over the labelled, non-border holes with an `evidence` object.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct EvidenceAgreement {
+    /// Holes with evidence.
+    pub holes: usize,
+    /// Of those, with a decisive verdict (`artifact` or `opening`).
+    pub decisive: usize,
+    /// `decisive / holes`.
+    pub decisive_share: f64,
+    /// Decisive verdicts equal to the label.
+    pub agree: usize,
+    /// `agree / decisive` (null without a decisive verdict).
+    pub agreement: Option<f64>,
+    /// Artifacts whose verdict is `artifact`, `opening`, `none`.
+    pub artifacts: [usize; 3],
+    /// Openings whose verdict is `artifact`, `opening`, `none`.
+    pub openings: [usize; 3],
+}
+
+impl EvidenceAgreement {
+    /// Counts the verdicts of `holes` (holes without a label or a verdict are
+    /// left out); `None` when no hole has both.
+    pub fn of(holes: &[&MatchedHole]) -> Option<EvidenceAgreement> {
+        let mut e = EvidenceAgreement::default();
+        for h in holes {
+            let (Some(label), Some(verdict)) = (&h.label, &h.verdict) else {
+                continue;
+            };
+            if h.border {
+                continue;
+            }
+            let slot = match verdict.as_str() {
+                "artifact" => 0,
+                "opening" => 1,
+                _ => 2,
+            };
+            let row = if label == "artifact" {
+                &mut e.artifacts
+            } else {
+                &mut e.openings
+            };
+            row[slot] += 1;
+            e.holes += 1;
+            if slot < 2 {
+                e.decisive += 1;
+                e.agree += (verdict == label) as usize;
+            }
+        }
+        (e.holes > 0).then(|| {
+            e.decisive_share = e.decisive as f64 / e.holes as f64;
+            e.agreement = (e.decisive > 0).then(|| e.agree as f64 / e.decisive as f64);
+            e
+        })
+    }
 }
 
 /// A decision rule measured on labeled holes.
@@ -287,6 +348,9 @@ pub struct FormatResult {
     /// AUC of each cue alone over all scored holes (see [`CauseRow::cue_auc`]).
     #[serde(default)]
     pub cue_auc: BTreeMap<String, Option<f64>>,
+    /// The cross-view evidence against the labels (reports of `detect --poses`).
+    #[serde(default)]
+    pub evidence: Option<EvidenceAgreement>,
 }
 
 /// The cues of the paper's irregularity, each alone (higher = artifact).
@@ -304,6 +368,9 @@ pub struct EvalResult {
     pub formats: Vec<FormatResult>,
     /// Every detected hole with its match.
     pub holes: Vec<MatchedHole>,
+    /// `eval --labels`: how the labels met the reports (null with `--data`).
+    #[serde(default)]
+    pub labels: Option<LabelsMatch>,
 }
 
 /// Reads every `*.labels.json` of `dir` with its label image, by scene name.
@@ -499,6 +566,90 @@ pub struct Matched {
     pub points: BTreeMap<String, u64>,
 }
 
+/// A report's hole `h` of `input` (view `view`), not matched yet.
+fn matched_hole(
+    input: &str,
+    view: Option<String>,
+    h: &serde_json::Value,
+    scene: &str,
+    format: &str,
+) -> MatchedHole {
+    MatchedHole {
+        input: input.to_string(),
+        view,
+        hole: h.get("id").and_then(|i| i.as_u64()).unwrap_or(0),
+        scene: scene.to_string(),
+        format: format.to_string(),
+        class: h
+            .get("class")
+            .and_then(|c| c.as_str())
+            .unwrap_or("unclassified")
+            .to_string(),
+        score: num(h, "score"),
+        contour_points: h
+            .get("contour_points")
+            .and_then(|c| c.as_u64())
+            .unwrap_or(0) as usize,
+        torsion_entropy: num(h, "torsion_entropy"),
+        tangent_entropy: num(h, "tangent_entropy"),
+        shape_index: num(h, "shape_index"),
+        region: None,
+        votes: 0,
+        label: None,
+        cause: None,
+        border: false,
+        fragment: false,
+        bordered: Vec::new(),
+        verdict: h
+            .pointer("/evidence/verdict")
+            .and_then(|v| v.as_str())
+            .map(str::to_string),
+    }
+}
+
+/// How a labels TSV met the reports (`eval --labels`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct LabelsMatch {
+    /// Lines of the labels file.
+    pub labels: usize,
+    /// Of those, found in the reports.
+    pub matched: usize,
+    /// Not found (another detection, or inputs not reported).
+    pub missing: usize,
+}
+
+/// The holes of `reports` that `labels` (a labels TSV, [`crate::calibrate::parse_labels`])
+/// labels, with their label, by `(input, view, hole)`; the "scene" of a hole is
+/// its input, the format its extension. Holes without a label are left out.
+pub fn match_labels(
+    reports: &[serde_json::Value],
+    labels: &[crate::calibrate::HoleLabel],
+) -> Result<(Matched, LabelsMatch), EvalError> {
+    let holes = crate::calibrate::report_holes(reports).map_err(|e| EvalError::File {
+        path: "reports".into(),
+        message: e.to_string(),
+    })?;
+    let mut m = Matched::default();
+    let mut count = LabelsMatch {
+        labels: labels.len(),
+        ..LabelsMatch::default()
+    };
+    for l in labels {
+        let Some(h) = holes.get(&(l.input.clone(), l.view.clone(), l.hole)) else {
+            count.missing += 1;
+            continue;
+        };
+        count.matched += 1;
+        let format = scene_key(&l.input).1;
+        m.reported.insert((format.clone(), l.input.clone()));
+        m.holes.push(MatchedHole {
+            label: Some(if l.artifact { "artifact" } else { "opening" }.into()),
+            ..matched_hole(&l.input, l.view.clone(), h, &l.input, &format)
+        });
+    }
+    Ok((m, count))
+}
+
 /// Matches every hole of `reports` to the labels of `scenes`.
 pub fn match_reports(
     reports: &[serde_json::Value],
@@ -532,35 +683,17 @@ pub fn match_reports(
                 let m = best_match(&votes);
                 let region = m.and_then(|(id, _)| scene.labels.regions.get(id as usize - 1));
                 out.push(MatchedHole {
-                    input: input.to_string(),
-                    view: name.clone(),
-                    hole: h.get("id").and_then(|i| i.as_u64()).unwrap_or(0),
-                    scene: stem.clone(),
-                    format: format.clone(),
-                    class: h
-                        .get("class")
-                        .and_then(|c| c.as_str())
-                        .unwrap_or("unclassified")
-                        .to_string(),
-                    score: num(h, "score"),
-                    contour_points: h
-                        .get("contour_points")
-                        .and_then(|c| c.as_u64())
-                        .unwrap_or(0) as usize,
-                    torsion_entropy: num(h, "torsion_entropy"),
-                    tangent_entropy: num(h, "tangent_entropy"),
-                    shape_index: num(h, "shape_index"),
                     region: m.map(|x| x.0),
                     votes: m.map_or(0, |x| x.1),
                     label: region.map(|r| r.label.clone()),
                     cause: region.map(|r| r.cause.clone()),
                     border: region.is_some_and(|r| r.border),
-                    fragment: false,
                     bordered: votes
                         .iter()
                         .filter(|v| *v.1 >= MIN_VOTES)
                         .map(|v| *v.0)
                         .collect(),
+                    ..matched_hole(input, name.clone(), h, &stem, &format)
                 });
             }
             // the hole with most votes (then lowest id) is the detection of its region
@@ -853,6 +986,7 @@ fn evaluate_format(
         size_smaller,
         causes,
         cue_auc: cue_aucs(&scored, true),
+        evidence: EvidenceAgreement::of(holes),
         length_correlation: LengthCorrelation {
             torsion_entropy: pairs(&|h| h.torsion_entropy),
             tangent_entropy: pairs(&|h| h.tangent_entropy),
@@ -902,6 +1036,7 @@ pub fn evaluate(
     EvalResult {
         formats,
         holes: matched.holes.clone(),
+        labels: None,
     }
 }
 
@@ -917,6 +1052,41 @@ pub fn eval_dirs(data: &Path, reports: &Path, opts: &EvalOptions) -> Result<Eval
             data.display()
         )));
     }
+    finish(&matched, &scenes, &reps, opts)
+}
+
+/// Loads a labels TSV and reports, joins them by `(input, view, hole)` and
+/// evaluates (`lacuna eval --labels`): real labels, such as the cross-view
+/// evidence's (`detect --labels-out`), instead of synth scenes. Detection
+/// recall and the per-cause rows need scenes and stay empty.
+pub fn eval_labels(
+    labels: &Path,
+    reports: &Path,
+    opts: &EvalOptions,
+) -> Result<EvalResult, EvalError> {
+    let text = std::fs::read_to_string(labels).map_err(|e| file_err(labels, e))?;
+    let parsed = crate::calibrate::parse_labels(&text).map_err(|e| file_err(labels, e))?;
+    let reps = load_reports(reports)?;
+    let (matched, count) = match_labels(&reps, &parsed)?;
+    if matched.holes.is_empty() {
+        return Err(EvalError::Empty(format!(
+            "{}: no labelled hole is in the reports of {}",
+            labels.display(),
+            reports.display()
+        )));
+    }
+    let mut r = finish(&matched, &BTreeMap::new(), &reps, opts)?;
+    r.labels = Some(count);
+    Ok(r)
+}
+
+/// Evaluates matched holes at the reports' threshold, or the training run's.
+fn finish(
+    matched: &Matched,
+    scenes: &BTreeMap<String, LabeledScene>,
+    reps: &[serde_json::Value],
+    opts: &EvalOptions,
+) -> Result<EvalResult, EvalError> {
     let report_threshold = reps
         .iter()
         .find_map(report_threshold)
@@ -929,8 +1099,8 @@ pub fn eval_dirs(data: &Path, reports: &Path, opts: &EvalOptions) -> Result<Eval
         None => None,
     };
     Ok(evaluate(
-        &matched,
-        &scenes,
+        matched,
+        scenes,
         report_threshold,
         train.as_ref(),
         opts.min_pixels,
@@ -990,14 +1160,37 @@ pub fn render_table(r: &EvalResult) -> String {
             "points: {}; spurious holes per million points {:.2}\n",
             f.points, f.spurious_per_million
         );
-        s += &format!(
-            "regions: {} artifact, {} opening ({} smaller ones left out); recall artifact {:.3}, opening {:.3}\n",
-            f.regions.artifact,
-            f.regions.opening,
-            f.small_regions,
-            f.recall.artifact,
-            f.recall.opening
-        );
+        if let Some(l) = &r.labels {
+            s += &format!(
+                "labels: {} lines, {} found in the reports, {} not found\n",
+                l.labels, l.matched, l.missing
+            );
+        } else {
+            s += &format!(
+                "regions: {} artifact, {} opening ({} smaller ones left out); recall artifact {:.3}, opening {:.3}\n",
+                f.regions.artifact,
+                f.regions.opening,
+                f.small_regions,
+                f.recall.artifact,
+                f.recall.opening
+            );
+        }
+        if let Some(e) = &f.evidence {
+            s += &format!(
+                "evidence: {} holes, {} decisive ({:.3}), {} agree with the labels ({}); artifacts -> artifact/opening/none {}/{}/{}, openings {}/{}/{}\n",
+                e.holes,
+                e.decisive,
+                e.decisive_share,
+                e.agree,
+                f3(e.agreement),
+                e.artifacts[0],
+                e.artifacts[1],
+                e.artifacts[2],
+                e.openings[0],
+                e.openings[1],
+                e.openings[2]
+            );
+        }
         s += &format!(
             "scored holes: {} artifact, {} opening\n",
             f.scored.artifact, f.scored.opening

@@ -323,3 +323,179 @@ fn bad_pose_inputs_are_one_line_errors() {
     // No output file was written.
     assert!(!dir.path().join("l.tsv").exists());
 }
+
+/// The eval JSON's evidence agreement of the first format.
+fn evidence_of(eval_json: &Path) -> serde_json::Value {
+    let e: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(eval_json).unwrap()).unwrap();
+    e["formats"][0]["evidence"].clone()
+}
+
+#[test]
+fn synth_views_verdicts_agree_with_the_simulators_truth() {
+    let dir = tempdir();
+    let out = dir.path().join("synth");
+    run_ok(&[
+        "synth",
+        "--out",
+        s(&out),
+        "--views",
+        "4",
+        "--count",
+        "1",
+        "--seed",
+        "21",
+        "--width",
+        "128",
+        "--height",
+        "96",
+    ]);
+    let scene = out.join("scene-00021");
+    let mut frames = Vec::new();
+    for k in 0..4 {
+        let f = scene.join(format!("frame-{k:06}.exr"));
+        assert!(f.is_file(), "{f:?}");
+        for suffix in ["pose.txt", "labels.json", "labels.pgm", "ply"] {
+            assert!(scene.join(format!("frame-{k:06}.{suffix}")).is_file());
+        }
+        frames.push(f);
+    }
+    // The cameras stand apart (the poses are read back as written).
+    let poses = PoseSource::load(&scene).unwrap();
+    let (p0, p2) = (
+        poses.pose_for(&frames[0]).unwrap(),
+        poses.pose_for(&frames[2]).unwrap(),
+    );
+    let gap = p0.inverse().compose(&p2).t;
+    assert!((gap[0].hypot(gap[1]) - 0.3).abs() < 0.01, "{gap:?}");
+    let report = dir.path().join("r.jsonl");
+    let mut args = vec!["detect"];
+    args.extend(frames.iter().map(|f| s(f)));
+    args.extend(["--poses", s(&scene), "--report", s(&report), "--no-timings"]);
+    run_ok(&args);
+    let eval = dir.path().join("e.json");
+    let o = run_ok(&[
+        "eval",
+        "--data",
+        s(&scene),
+        "--reports",
+        s(&report),
+        "--json",
+        s(&eval),
+    ]);
+    assert!(
+        common::stdout(&o).contains("evidence: "),
+        "{}",
+        common::stdout(&o)
+    );
+    let e = evidence_of(&eval);
+    let n = |k: &str, i: usize| e[k][i].as_u64().unwrap();
+    // Both verdicts occur, and they agree with the simulator's truth.
+    assert!(n("artifacts", 0) >= 1 && n("openings", 1) >= 1, "{e}");
+    assert!(e["agreement"].as_f64().unwrap() >= 0.98, "{e}");
+    let decisive = e["decisive"].as_f64().unwrap();
+    let share = e["decisive_share"].as_f64().unwrap();
+    assert!((share - decisive / e["holes"].as_f64().unwrap()).abs() < 1e-12);
+}
+
+#[test]
+fn synth_views_refuses_bad_rigs() {
+    let dir = tempdir();
+    let out = dir.path().join("o");
+    let o = run(&["synth", "--out", s(&out), "--views", "0"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("0 views is outside 1..1000"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(&["synth", "--out", s(&out), "--view-spread", "0.2"]);
+    assert!(!o.status.success(), "--view-spread needs --views");
+    let o = run(&[
+        "synth",
+        "--out",
+        s(&out),
+        "--views",
+        "2",
+        "--sampling",
+        "poisson",
+    ]);
+    assert!(stderr(&o).contains("does not combine"), "{}", stderr(&o));
+}
+
+#[test]
+fn eval_labels_scores_reports_against_the_evidence_labels() {
+    let dir = tempdir();
+    let poses = common::data("7scenes");
+    let (with, without) = (
+        dir.path().join("with.jsonl"),
+        dir.path().join("without.jsonl"),
+    );
+    let labels = dir.path().join("labels.tsv");
+    for (report, extra) in [
+        (&with, vec!["--poses", &poses, "--labels-out", s(&labels)]),
+        (&without, vec![]),
+    ] {
+        let mut a = vec!["--report", s(report), "--no-timings"];
+        a.extend(extra);
+        let args = seven_scenes_args(&a);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        run_ok(&args);
+    }
+    let tsv = std::fs::read_to_string(&labels).unwrap();
+    let parsed = lacuna::calibrate::parse_labels(&tsv).unwrap();
+    let artifacts = parsed.iter().filter(|l| l.artifact).count() as f64;
+    // The single-view calls scored against the labels.
+    let eval = dir.path().join("e.json");
+    let o = run_ok(&[
+        "eval",
+        "--labels",
+        s(&labels),
+        "--reports",
+        s(&without),
+        "--json",
+        s(&eval),
+    ]);
+    let table = common::stdout(&o);
+    assert!(
+        table.contains(&format!("labels: {n} lines, {n} found", n = parsed.len())),
+        "{table}"
+    );
+    let e: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&eval).unwrap()).unwrap();
+    let f = &e["formats"][0];
+    assert_eq!(f["format"], "png");
+    assert_eq!(f["scored"]["artifact"].as_f64().unwrap(), artifacts);
+    assert_eq!(
+        f["scored"]["opening"].as_f64().unwrap(),
+        parsed.len() as f64 - artifacts
+    );
+    let auc = f["score"]["auc"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&auc));
+    assert!(f["evidence"].is_null(), "no --poses, no verdicts");
+    // The evidence's own verdicts agree with the labels they wrote.
+    let o = run_ok(&[
+        "eval",
+        "--labels",
+        s(&labels),
+        "--reports",
+        s(&with),
+        "--json",
+        s(&eval),
+    ]);
+    assert!(common::stdout(&o).contains("evidence: "));
+    let ev = evidence_of(&eval);
+    assert_eq!(ev["decisive"].as_u64().unwrap() as usize, parsed.len());
+    assert_eq!(ev["agreement"].as_f64().unwrap(), 1.0);
+    // A bad labels file is a one-line error naming it.
+    let bad = write(
+        dir.path(),
+        "bad.tsv",
+        "input\tview\thole\tlabel\nx.png\t\t1\tmaybe\n",
+    );
+    let o = run(&["eval", "--labels", s(&bad), "--reports", s(&without)]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("bad.tsv") && err.contains("maybe"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}

@@ -1,4 +1,4 @@
-//! `lacuna eval`: detect reports scored against synth labels.
+//! `lacuna eval`: detect reports scored against synth labels or a labels TSV.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -11,8 +11,13 @@ use lacuna::io::atomic::{Target, write_atomic};
 #[derive(Args, Debug, Clone)]
 pub struct EvalArgs {
     /// Folder written by `lacuna synth` (its `*.labels.json` files).
-    #[arg(long, value_name = "DIR")]
-    pub data: PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "labels")]
+    pub data: Option<PathBuf>,
+    /// A labels TSV (`input<TAB>view<TAB>hole<TAB>label`, as `detect --labels-out`
+    /// writes it: real labels from cross-view evidence) instead of synth scenes:
+    /// the reports' holes are joined to it by input, view and hole id.
+    #[arg(long, value_name = "FILE", conflicts_with = "data")]
+    pub labels: Option<PathBuf>,
     /// Folder of `detect --report` JSON files (`*.json`, `*.jsonl`), or one file.
     #[arg(long, value_name = "DIR|FILE")]
     pub reports: PathBuf,
@@ -41,7 +46,11 @@ pub fn eval(a: &EvalArgs) -> Result<ExitCode> {
         min_pixels: a.min_pixels,
         train: a.train.clone(),
     };
-    let result = lacuna::eval::eval_dirs(&a.data, &a.reports, &opts)?;
+    let result = match (&a.data, &a.labels) {
+        (Some(d), _) => lacuna::eval::eval_dirs(d, &a.reports, &opts)?,
+        (None, Some(l)) => lacuna::eval::eval_labels(l, &a.reports, &opts)?,
+        (None, None) => anyhow::bail!("eval needs --data DIR or --labels FILE"),
+    };
     print!("{}", lacuna::eval::render_table(&result));
     if let Some(p) = &a.json {
         let mut bytes = serde_json::to_vec_pretty(&result)?;

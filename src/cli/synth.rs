@@ -81,6 +81,14 @@ stage_args! {
             _ => ObjectSet::All,
         },
 
+        #[arg(long, value_name = "K",
+              help = dflt("Render each scene from K poses (the folder scene-SSSSS/ of 7-Scenes-style frames frame-XXXXXX.exr with frame-XXXXXX.pose.txt beside them and each view's truth), for the cross-view evidence of detect --poses", "one view"))]
+        views: Option<usize> => |p, v| p.views.get_or_insert_with(Default::default).views = v,
+
+        #[arg(long, value_name = "METRES", requires = "views",
+              help = dflt("With --views: width of the ellipse the cameras stand on, looking at the scene's median depth", lacuna::synth::views::Rig::default().spread))]
+        view_spread: Option<f64> => |p, v| p.views.get_or_insert_with(Default::default).spread = v,
+
         #[arg(long, value_name = "PATTERN",
               help = dflt("Where the scattered PLY's samples fall: jittered, poisson, blue_noise, lines5-ANGLE, lines10-ANGLE (scan lines 1:5 or 1:10, ANGLE degrees), strips (two overlapping strips, 1:4 density), range (density falling with range, spacing x3)", "one jittered ray per pixel"))]
         sampling: Option<String> => |p, v| p.sampling = Some(

@@ -110,6 +110,20 @@ pub struct Truth {
     pub image: Vec<u32>,
 }
 
+impl Truth {
+    /// The non-border regions: `(artifacts, openings)`.
+    pub fn region_counts(&self) -> (usize, usize) {
+        let holes = self.labels.regions.iter().filter(|r| !r.border);
+        holes.fold((0, 0), |(a, o), r| {
+            if r.label == "artifact" {
+                (a + 1, o)
+            } else {
+                (a, o + 1)
+            }
+        })
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum Class {
     Surface,

@@ -20,6 +20,7 @@ pub mod raycast;
 pub mod sampling;
 pub mod scene;
 pub mod sensor;
+pub mod views;
 
 use std::io::Cursor;
 use std::path::Path;
@@ -72,6 +73,10 @@ pub struct SynthParams {
     /// Where the scattered PLY's samples fall (default `None`: one jittered ray
     /// per pixel, as in the depth map's scenes); see [`sampling::Pattern`].
     pub sampling: Option<sampling::Pattern>,
+    /// Several views of each scene (`--views K`, default `None`: one view): the
+    /// scene of seed `s` goes to the folder `scene-SSSSS/` as the frames of
+    /// [`views::write_views`], with their poses.
+    pub views: Option<views::Rig>,
 }
 
 impl Default for SynthParams {
@@ -83,6 +88,7 @@ impl Default for SynthParams {
             height: 192,
             variant: scene::Variant::default(),
             sampling: None,
+            views: None,
         }
     }
 }
@@ -152,6 +158,17 @@ pub fn encode_points_ply(points: &[[f32; 3]], comment: &str) -> Vec<u8> {
 pub fn scene_files(scene: &scene::Scene, name: &str) -> Result<SceneFiles, SynthError> {
     let render = sensor::render(scene);
     let truth = labels::label(scene, &render, name);
+    encode_scene(scene, &render, truth, name)
+}
+
+/// Encodes the files of a rendered view of `scene` and its truth under the stem
+/// `name`.
+pub fn encode_scene(
+    scene: &scene::Scene,
+    render: &sensor::Render,
+    truth: labels::Truth,
+    name: &str,
+) -> Result<SceneFiles, SynthError> {
     if truth.labels.regions.len() > u16::MAX as usize {
         return Err(SynthError::Params(format!(
             "{name}: {} regions do not fit the 16-bit label image",
@@ -167,7 +184,7 @@ pub fn scene_files(scene: &scene::Scene, name: &str) -> Result<SceneFiles, Synth
     let true_exr = encode_exr(
         render.width,
         render.height,
-        &sensor::true_depth(&render, scene.sensor.max_range),
+        &sensor::true_depth(render, scene.sensor.max_range),
     )
     .map_err(|message| SynthError::Exr {
         name: name.to_string(),
@@ -255,9 +272,31 @@ pub fn synth(
         source,
     })?;
     let mut summary = SynthSummary::default();
+    if let Some(rig) = &p.views {
+        if p.sampling.is_some() {
+            return Err(SynthError::Params(
+                "--sampling does not combine with --views".into(),
+            ));
+        }
+        rig.check()?;
+    }
     for seed in p.seed..p.seed.saturating_add(p.count) {
         let s = scene::random_scene_with(seed, p.width, p.height, &p.variant);
         let name = scene_name(seed);
+        if let Some(rig) = &p.views {
+            let v = views::write_views(&dir.join(&name), &s, rig)?;
+            summary.scenes += 1;
+            summary.artifacts += v.artifacts;
+            summary.openings += v.openings;
+            log(&format!(
+                "{name}/: {} views, {} objects, {} artifact and {} opening regions over the views",
+                v.views,
+                s.objects.len(),
+                v.artifacts,
+                v.openings
+            ));
+            continue;
+        }
         let mut files = scene_files(&s, &name)?;
         if let Some(pattern) = &p.sampling {
             files.ply = encode_points_ply(
@@ -269,14 +308,7 @@ pub fn synth(
             );
         }
         write_scene(dir, &files)?;
-        let holes = files.truth.labels.regions.iter().filter(|r| !r.border);
-        let (a, o) = holes.fold((0, 0), |(a, o), r| {
-            if r.label == "artifact" {
-                (a + 1, o)
-            } else {
-                (a, o + 1)
-            }
-        });
+        let (a, o) = files.truth.region_counts();
         summary.scenes += 1;
         summary.artifacts += a;
         summary.openings += o;

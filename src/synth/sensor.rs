@@ -10,7 +10,7 @@
 //! of `quantization z^2` (disparity quantization).
 
 use super::fixtures::Rng;
-use super::raycast::{Hit, V3, dot, normalize, scale, sub};
+use super::raycast::{Frame, Hit, V3, add, dot, normalize, scale, sub};
 use super::scene::{PatchKind, Scene};
 use crate::view::Intrinsics;
 
@@ -96,9 +96,24 @@ fn gauss(rng: &mut Rng) -> f64 {
 
 /// Casts the ray of image position `(u, v)` (pixels, fractional allowed).
 pub fn sample(scene: &Scene, k: &Intrinsics, u: f64, v: f64, rng: &mut Rng) -> Sample {
+    sample_from(scene, k, &Frame::new([0.0; 3], 0.0, 0.0, 0.0), u, v, rng)
+}
+
+/// [`sample`] from a sensor rig placed at `eye` (camera to world; the projector
+/// moves with the camera): the scene and its material patches stay where they
+/// are, the point is in the camera's frame.
+pub fn sample_from(
+    scene: &Scene,
+    k: &Intrinsics,
+    eye: &Frame,
+    u: f64,
+    v: f64,
+    rng: &mut Rng,
+) -> Sample {
     let s = &scene.sensor;
-    let d = normalize([(u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0]);
-    let (hit, portal) = trace(scene, [0.0; 3], d);
+    let dc = normalize([(u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0]);
+    let d = eye.dir_to_world(dc);
+    let (hit, portal) = trace(scene, eye.origin, d);
     let invalid = |cause| Sample {
         hit,
         portal,
@@ -111,7 +126,7 @@ pub fn sample(scene: &Scene, k: &Intrinsics, u: f64, v: f64, rng: &mut Rng) -> S
     if h.t > s.max_range {
         return invalid(Cause::OutOfRange);
     }
-    let x = scale(d, h.t);
+    let x = add(eye.origin, scale(d, h.t));
     let cos_in = -dot(h.normal, d);
     if cos_in < s.grazing_deg.to_radians().cos() {
         return invalid(Cause::Grazing);
@@ -132,7 +147,7 @@ pub fn sample(scene: &Scene, k: &Intrinsics, u: f64, v: f64, rng: &mut Rng) -> S
             }
         }
     }
-    if let Some(proj) = s.projector {
+    if let Some(proj) = s.projector.map(|p| eye.to_world(p)) {
         let to = sub(x, proj);
         let dist = dot(to, to).sqrt();
         let pd = scale(to, 1.0 / dist);
@@ -146,15 +161,16 @@ pub fn sample(scene: &Scene, k: &Intrinsics, u: f64, v: f64, rng: &mut Rng) -> S
             return invalid(Cause::Shadow);
         }
     }
-    let mut z = x[2] + gauss(rng) * s.noise * x[2] * x[2];
+    let z_true = h.t * dc[2];
+    let mut z = z_true + gauss(rng) * s.noise * z_true * z_true;
     if s.quantization > 0.0 {
-        let step = s.quantization * x[2] * x[2];
+        let step = s.quantization * z_true * z_true;
         z = (z / step).round() * step;
     }
     Sample {
         hit,
         portal,
-        point: (z > 0.0).then(|| scale(d, z / d[2])),
+        point: (z > 0.0).then(|| scale(dc, z / dc[2])),
         cause: (z <= 0.0).then_some(Cause::OutOfRange),
     }
 }
@@ -201,22 +217,31 @@ pub fn true_depth(render: &Render, max_range: f64) -> Vec<f32> {
 
 /// Renders `scene`: pixel centres for the depth map, jittered rays for the points.
 pub fn render(scene: &Scene) -> Render {
+    render_from(scene, &Frame::new([0.0; 3], 0.0, 0.0, 0.0), 0)
+}
+
+/// [`render`] from a sensor rig placed at `eye` (camera to world), the noise and
+/// jitter drawn from stream `stream` of the scene's seed (0: those of [`render`]).
+/// The samples' hits are in world terms, the depth map and points in the
+/// camera's frame.
+pub fn render_from(scene: &Scene, eye: &Frame, stream: u64) -> Render {
     let s = &scene.sensor;
     let k = Intrinsics::from_hfov(s.width, s.height, s.hfov);
-    let mut noise = Rng::new(scene.seed ^ 0xD1CE);
-    let mut jitter = Rng::new(scene.seed ^ 0x7177);
+    let mix = stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let mut noise = Rng::new(scene.seed ^ 0xD1CE ^ mix);
+    let mut jitter = Rng::new(scene.seed ^ 0x7177 ^ mix);
     let n = s.width as usize * s.height as usize;
     let mut pixels = Vec::with_capacity(n);
     let mut depth = Vec::with_capacity(n);
     let mut points = Vec::with_capacity(n);
     for v in 0..s.height {
         for u in 0..s.width {
-            let c = sample(scene, &k, u as f64, v as f64, &mut noise);
+            let c = sample_from(scene, &k, eye, u as f64, v as f64, &mut noise);
             depth.push(c.point.map_or(0.0, |p| p[2] as f32));
             pixels.push(c);
             let ju = u as f64 + jitter.next_f64() - 0.5;
             let jv = v as f64 + jitter.next_f64() - 0.5;
-            if let Some(p) = sample(scene, &k, ju, jv, &mut noise).point {
+            if let Some(p) = sample_from(scene, &k, eye, ju, jv, &mut noise).point {
                 points.push(p.map(|x| x as f32));
             }
         }
