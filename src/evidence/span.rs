@@ -139,10 +139,14 @@ pub fn span(map: &DepthMap, pixels: Vec<usize>, margin: &dyn Fn(f64) -> f64) -> 
             cut = depths[k];
         }
     }
-    let stepped = cut.is_finite();
+    let near = local_steps(map, &pixels, &slot, &rim, margin);
+    let free = |j: usize| map.depth[j] <= cut || near.contains(&j);
+    let stepped = rim.iter().any(|&j| free(j));
+    // Every rim pixel free (steps every way round): pin them all.
+    let all = rim.iter().all(|&j| free(j));
     let pinned: std::collections::HashMap<usize, f64> = rim
         .iter()
-        .filter(|&&j| map.depth[j] > cut)
+        .filter(|&&j| all || !free(j))
         .map(|&j| (j, map.camera.span_value(map.depth[j])))
         .collect();
     let values = membrane(&pixels, &slot, &pinned, map.width, &neighbours, &map.camera);
@@ -151,6 +155,79 @@ pub fn span(map: &DepthMap, pixels: Vec<usize>, margin: &dyn Fn(f64) -> f64) -> 
         pixels,
         stepped,
     })
+}
+
+/// The near sides of local depth steps: the rim pixels that end a row or a
+/// column run of region pixels whose other end is a rim pixel farther by more
+/// than the free-space margin, a difference that neither end's own slope
+/// (extrapolated across the run in span values, linear on planes) explains.
+/// The global split of the rim's depths misses the
+/// steps whose two sides overlap in depth (a shadow beside a leg standing on a
+/// receding floor: the leg and the floor have the same range of depths).
+fn local_steps(
+    map: &DepthMap,
+    pixels: &[usize],
+    slot: &std::collections::HashMap<usize, usize>,
+    rim: &[usize],
+    margin: &dyn Fn(f64) -> f64,
+) -> std::collections::HashSet<usize> {
+    let (w, h) = (map.width as usize, map.height as usize);
+    let on_rim: std::collections::HashSet<usize> = rim.iter().copied().collect();
+    let mut near = std::collections::HashSet::new();
+    let cam = &map.camera;
+    let measured = |j: usize| !slot.contains_key(&j) && map.depth[j].is_finite();
+    // The span value of a pixel two beyond a run's end, if measured.
+    let beyond = |k: Option<usize>| {
+        k.filter(|&k| measured(k))
+            .map(|k| cam.span_value(map.depth[k]))
+    };
+    // Ends `a`, `b` of a run `gap` pixels apart; `a2`, `b2` two pixels beyond
+    // them. A step is a depth difference above the margin that neither side's
+    // own slope (in span values, linear on planes) explains.
+    let mut ends = |a: usize, b: usize, gap: f64, a2: Option<usize>, b2: Option<usize>| {
+        if !(on_rim.contains(&a) && on_rim.contains(&b)) {
+            return;
+        }
+        let (da, db) = (map.depth[a], map.depth[b]);
+        let (sa, sb) = (cam.span_value(da), cam.span_value(db));
+        let predict = |s: f64, s2: Option<f64>| s + s2.map_or(0.0, |s2| (s - s2) / 2.0) * gap;
+        let explained = |d: f64, pred: f64| (cam.span_depth(pred) - d).abs() <= margin(d);
+        if explained(db, predict(sa, beyond(a2))) || explained(da, predict(sb, beyond(b2))) {
+            return;
+        }
+        if db > da + margin(db) {
+            near.insert(a);
+        } else if da > db + margin(da) {
+            near.insert(b);
+        }
+    };
+    for &i in pixels {
+        let (u, v) = (i % w, i / w);
+        // A run starts where the pixel before it is not in the region.
+        if u > 0 && !slot.contains_key(&(i - 1)) {
+            let mut e = i;
+            while e % w + 1 < w && slot.contains_key(&(e + 1)) {
+                e += 1;
+            }
+            if e % w + 1 < w {
+                let a2 = (u >= 3).then(|| i - 3);
+                let b2 = (e % w + 3 < w).then(|| e + 3);
+                ends(i - 1, e + 1, (e - i + 2) as f64, a2, b2);
+            }
+        }
+        if v > 0 && !slot.contains_key(&(i - w)) {
+            let mut e = i;
+            while e / w + 1 < h && slot.contains_key(&(e + w)) {
+                e += w;
+            }
+            if e / w + 1 < h {
+                let a2 = (v >= 3).then(|| i - 3 * w);
+                let b2 = (e / w + 3 < h).then(|| e + 3 * w);
+                ends(i - w, e + w, ((e - i) / w + 2) as f64, a2, b2);
+            }
+        }
+    }
+    near
 }
 
 /// Solves the membrane over `pixels` (indices in `slot`) pinned to `pinned`.
@@ -327,6 +404,26 @@ mod tests {
         assert!(s.stepped);
         for d in &s.depth {
             assert!((d - 2.0).abs() < 1e-4, "{d}");
+        }
+    }
+    #[test]
+    fn a_shadow_beside_a_leg_on_a_receding_floor_spans_the_floor() {
+        // The floor recedes with the row (1 + 0.03 v m); the leg (u <= 2) stands
+        // 10 cm in front of it: the rim's depths overlap, no global split.
+        let floor = |v: u32| 1.0 + 0.03 * f64::from(v);
+        let hole = |u: u32, v: u32| (3..=7).contains(&u) && (3..=7).contains(&v);
+        let map = map_with(12, 12, |u, v| {
+            (!hole(u, v)).then(|| if u <= 2 { floor(v) - 0.1 } else { floor(v) })
+        });
+        let px = region(&square(2, 8), 12, 12);
+        let s = span(&map, px, &|z| 0.05 * z).unwrap();
+        assert!(s.stepped);
+        for (&i, &d) in s.pixels.iter().zip(&s.depth) {
+            let want = floor((i / 12) as u32);
+            assert!(
+                (d - want).abs() < 0.03,
+                "pixel {i}: {d} vs the floor's {want}"
+            );
         }
     }
 }

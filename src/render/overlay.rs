@@ -22,7 +22,9 @@
 //!   `min_contour` points: noise, not holes) faintly, their no-data pixels pale
 //!   purple inside a thin outline; border loops (black, white halo), hole contours
 //!   (class colour, black halo), islands (dashed, in their hole's colour), and each
-//!   hole's id in a white box beside its contour. A hole smaller than
+//!   hole's id in a white box beside its contour (with cross-view evidence,
+//!   followed by its verdict: `:A` artifact, `:O` opening, `:?` none; a legend
+//!   item counts them). A hole smaller than
 //!   [`MARK_SIDE`] units across also gets a ring in its class colour around it,
 //!   so that a hole of a few pixels can be found at the image's size.
 //! * Under the data area, a legend strip: the title, then each class with its
@@ -518,6 +520,24 @@ fn label(canvas: &mut Canvas, x: i64, y: i64, text: &str, scale: u32, frame_colo
     draw_text(canvas, x + pad, y + pad, text, scale, BLACK);
 }
 
+/// A hole's label: its id, and with cross-view evidence (`detect --poses`) its
+/// verdict: `:A` artifact, `:O` opening (both set the class: `class_source`
+/// `evidence`), `:?` no decisive verdict (the model's class stands).
+fn hole_label(h: &crate::outcome::HoleOutcome) -> String {
+    use crate::outcome::Verdict;
+    match &h.evidence {
+        None => h.hole.id.to_string(),
+        Some(e) => {
+            let v = match e.verdict {
+                Verdict::Artifact => 'A',
+                Verdict::Opening => 'O',
+                Verdict::None => '?',
+            };
+            format!("{}:{v}", h.hole.id)
+        }
+    }
+}
+
 /// The view drawn as an image (data area plus legend strip).
 pub fn render(o: &ViewOutcome, p: &Params) -> Canvas {
     let frame = Frame::of(o, p);
@@ -590,7 +610,7 @@ pub fn render(o: &ViewOutcome, p: &Params) -> Canvas {
         let Some(b) = *b else {
             continue;
         };
-        let text = h.hole.id.to_string();
+        let text = hole_label(h);
         let tw = f64::from(text_width(&text, scale) + 3 * scale);
         let th = f64::from((GLYPH + 3) * scale);
         let [x, y] = place_label(&frame, b, [tw, th], halo + f64::from(scale), &placed);
@@ -657,6 +677,24 @@ fn legend_items(o: &ViewOutcome, p: &Params, width: u32, scale: u32) -> Vec<Item
         swatch: Some((SMALL, SMALL_FILL, false)),
         text: format!("small {}", o.detection.small_regions.len()),
     });
+    if o.holes.iter().any(|h| h.evidence.is_some()) {
+        let count = |v: crate::outcome::Verdict| {
+            o.holes
+                .iter()
+                .filter(|h| h.evidence.as_ref().is_some_and(|e| e.verdict == v))
+                .count()
+        };
+        use crate::outcome::Verdict;
+        items.push(Item {
+            swatch: None,
+            text: format!(
+                "evidence :A {} :O {} :? {}",
+                count(Verdict::Artifact),
+                count(Verdict::Opening),
+                count(Verdict::None)
+            ),
+        });
+    }
     items
 }
 
