@@ -6,7 +6,9 @@
 #   bash benches/cls_training_set.sh OUT [REAL_DIR]
 #     OUT       work folder (e.g. target/cls): one folder per set, each a `lacuna train`
 #               data folder (reports + labels.tsv)
-#     REAL_DIR  the real data folder [default: ../shared/data/real, from the repository root]
+#     REAL_DIR  the real data folder [default: $LACUNA_SHARED/data/real, LACUNA_SHARED
+#               defaulting to ../shared from the repository root; a worktree under
+#               /work/wt/<name> passes /work/shared/data/real or sets LACUNA_SHARED]
 #
 # Then data/training/<source>/ is rewritten from the training sets (benches/cls_strip.py:
 # the labeled holes and the model's inputs only). Needs the release binary
@@ -14,7 +16,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 OUT=$1
-REAL=${2:-$root/../shared/data/real}
+REAL=${2:-${LACUNA_SHARED:-$root/../shared}/data/real}
 REAL=$(cd "$REAL" && pwd)
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
