@@ -210,8 +210,10 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
     if !d.view.viewpoint_known {
         // Sizes as angles need the sensor's distance; an assumed viewpoint (a
         // Stanford range grid's, 10 bounding-box diagonals away) would make them
-        // up, and they would decide alone (issue #13).
-        (c.angular_perimeter, c.angular_area) = (None, None);
+        // up, and they would decide alone (issue #13). The rim's depth spread is
+        // over the same invented range (2.5 times too small at 2.5 m for a
+        // scanner 1 m away), so it goes too.
+        (c.angular_perimeter, c.angular_area, c.depth_spread) = (None, None, None);
     }
     features.cues = Box::new(c);
     features.acquisition = acquisition_cues(d, hole, &contour, config);

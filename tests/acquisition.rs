@@ -147,7 +147,7 @@ fn the_7scenes_preset_sets_the_baseline_and_a_flag_overrides_it() {
 }
 
 #[test]
-fn a_range_grid_with_an_assumed_viewpoint_has_no_angular_size() {
+fn a_range_grid_with_an_assumed_viewpoint_has_no_angular_size_or_depth_spread() {
     let o = run_ok(&[
         "detect",
         "--no-timings",
@@ -161,11 +161,13 @@ fn a_range_grid_with_an_assumed_viewpoint_has_no_angular_size() {
     for h in holes {
         assert!(feature(h, "angular_area").is_none(), "{h}");
         assert!(feature(h, "angular_perimeter").is_none(), "{h}");
+        // A spread over the assumed range is made up as well.
+        assert!(feature(h, "depth_spread").is_none(), "{h}");
         // Measured on the grid without the viewpoint's distance.
         assert!(feature(h, "step_share").is_some(), "{h}");
         for c in h["explanation"].as_array().unwrap() {
             let f = c["feature"].as_str().unwrap();
-            assert!(!f.starts_with("angular_"), "{h}");
+            assert!(!f.starts_with("angular_") && f != "depth_spread", "{h}");
         }
     }
 }
