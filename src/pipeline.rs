@@ -358,7 +358,7 @@ impl Job {
     /// created and removed at once), so that a read-only or otherwise
     /// unwritable output folder stops the run before the first input is read.
     /// Devices and FIFOs (`/dev/null`) are written in place and not probed;
-    /// missing folders are left to the writers, which name them.
+    /// a missing folder (or a file where the folder should be) is named.
     fn probe_output_folders(&self) -> Result<(), io::atomic::WriteError> {
         let mut folders = std::collections::BTreeSet::new();
         for planned in self.planned_outputs() {
@@ -374,6 +374,16 @@ impl Job {
             };
             if folder.is_dir() {
                 folders.insert(folder);
+            } else {
+                let why = if folder.exists() {
+                    format!("{} is not a folder", folder.display())
+                } else {
+                    format!("the folder {} does not exist", folder.display())
+                };
+                return Err(io::atomic::WriteError {
+                    path: path.display().to_string(),
+                    source: std::io::Error::new(std::io::ErrorKind::NotFound, why),
+                });
             }
         }
         for folder in folders {

@@ -651,3 +651,44 @@ fn negative_numbers_are_values() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("alpha"), "{}", stderr(&o));
 }
+
+/// Issue 16 item 2: a missing output folder is named as such, once, with no
+/// temporary file name, before any input is processed, and with the same exit
+/// status (2) for every output flag.
+#[test]
+fn a_missing_output_folder_is_named_once_before_any_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nodir");
+    let frame = common::data("7scenes/frame-000150.depth.png");
+    let poses = common::data("7scenes");
+    for (flag, name) in [
+        ("-o", "x.ply"),
+        ("--report", "x.json"),
+        ("--png", "x.png"),
+        ("--fill", "x.png"),
+        ("--labels-out", "x.tsv"),
+    ] {
+        let target = missing.join(name);
+        let o = run(&[
+            "detect",
+            &frame,
+            "--sensor",
+            "7scenes",
+            "--poses",
+            &poses,
+            flag,
+            target.to_str().unwrap(),
+        ]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{flag}: {err}");
+        assert_eq!(err.lines().count(), 1, "{flag}: one line: {err}");
+        let expect = format!("the folder {} does not exist", missing.display());
+        assert!(err.contains(&expect), "{flag}: {err}");
+        assert!(err.contains(target.to_str().unwrap()), "{flag}: {err}");
+        assert!(
+            !err.contains(".lacuna-") && !err.contains("points,"),
+            "{flag}: {err}"
+        );
+    }
+    assert!(!missing.exists());
+}

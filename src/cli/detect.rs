@@ -124,6 +124,18 @@ pub fn build_job(a: &DetectArgs) -> Result<Job> {
     if a.labels_out.is_some() && a.poses.is_none() {
         bail!("--labels-out writes evidence verdicts: it needs --poses");
     }
+    // Written after the run: its folder is checked before it, like the others'.
+    if let Some(p) = &a.labels_out
+        && let Some(folder) = p.parent()
+        && !folder.as_os_str().is_empty()
+        && !folder.is_dir()
+    {
+        bail!(
+            "{}: cannot write: the folder {} does not exist",
+            p.display(),
+            folder.display()
+        );
+    }
     let evidence = match &a.poses {
         Some(p) => {
             let source = lacuna::io::poses::PoseSource::load(p)?;

@@ -45,7 +45,14 @@ pub struct WriteError {
 
 impl std::fmt::Display for WriteError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}: cannot write: {}", self.path, self.source)
+        // `tempfile` appends ` at path "<temporary file>"`: a name the user never
+        // chose and will not find, so it is left out.
+        let reason = self.source.to_string();
+        let reason = match reason.rsplit_once(" at path \"") {
+            Some((r, _)) if reason.ends_with('"') => r,
+            _ => &reason,
+        };
+        write!(f, "{}: cannot write: {reason}", self.path)
     }
 }
 
@@ -405,5 +412,32 @@ fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
             tmp.write_all(bytes)?;
             tmp.publish(&p)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_reason_leaves_out_the_temporary_file_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let prefix = super::temp_prefix();
+        let source = tempfile::Builder::new()
+            .prefix(&prefix)
+            .tempfile_in(dir.path().join("missing"))
+            .unwrap_err();
+        assert!(
+            source.to_string().contains(&prefix),
+            "tempfile's message changed: {source}"
+        );
+        let text = super::WriteError {
+            path: "out.ply".into(),
+            source,
+        }
+        .to_string();
+        assert!(text.starts_with("out.ply: cannot write: "), "{text}");
+        assert!(
+            !text.contains("at path") && !text.contains(&prefix),
+            "{text}"
+        );
     }
 }
