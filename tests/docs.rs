@@ -361,3 +361,28 @@ fn every_input_flag_is_in_inputs_md() {
         assert!(named, "docs/INPUTS.md does not document {f}");
     }
 }
+
+/// Issue 16 item 5: two statements the docs once got wrong stay right: the
+/// errors section of ARCHITECTURE.md says the annotated PLY is streamed (it
+/// said "PLY bytes are encoded completely before the atomic write"), and the
+/// README no longer calls the picture labels illustrative (PICTURES.md says
+/// which of them are judged).
+#[test]
+fn corrected_statements_stay_corrected() {
+    let read = |f: &str| std::fs::read_to_string(root().join(f)).unwrap();
+    let arch = read("docs/ARCHITECTURE.md");
+    let errors = arch
+        .split("\n## Errors\n")
+        .nth(1)
+        .expect("ARCHITECTURE.md has an Errors section");
+    assert!(
+        errors.contains("streamed to") && !errors.contains("encoded completely"),
+        "ARCHITECTURE.md, Errors: the PLY is streamed to a temporary file"
+    );
+    let readme = read("README.md");
+    assert!(
+        !readme.contains("illustrative"),
+        "README.md: the picture labels are judged (docs/PICTURES.md), not illustrative"
+    );
+    assert!(read("docs/PICTURES.md").contains("judged"));
+}
