@@ -963,7 +963,10 @@ fn evaluate_format(
             opening: rate(found.opening, regions.opening),
         },
         holes: holes.len(),
-        spurious: holes.iter().filter(|h| h.region.is_none()).count(),
+        spurious: holes
+            .iter()
+            .filter(|h| h.region.is_none() && h.label.is_none())
+            .count(),
         points: 0,
         spurious_per_million: 0.0,
         on_border: holes.iter().filter(|h| h.border).count(),

@@ -465,6 +465,7 @@ fn eval_labels_scores_reports_against_the_evidence_labels() {
         serde_json::from_str(&std::fs::read_to_string(&eval).unwrap()).unwrap();
     let f = &e["formats"][0];
     assert_eq!(f["format"], "png");
+    assert_eq!(f["spurious"], 0, "a labelled hole is not spurious");
     assert_eq!(f["scored"]["artifact"].as_f64().unwrap(), artifacts);
     assert_eq!(
         f["scored"]["opening"].as_f64().unwrap(),
