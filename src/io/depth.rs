@@ -414,7 +414,7 @@ impl DepthSource {
     /// own format and layout: 16-bit PNG, PGM (byte order and plain/raw as read,
     /// the same maxval), TIFF (same sample type), `.npy` (same dtype and order),
     /// EXR (the file read, with the depth channel's changed samples replaced in
-    /// its own sample type: [`super::exr::encode_repaired`]).
+    /// its own sample type: `io::exr::encode_repaired`).
     pub fn encode(&self, samples: Samples) -> Result<Vec<u8>, String> {
         let image = DepthImage {
             width: self.image.width,
