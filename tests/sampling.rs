@@ -38,10 +38,20 @@ fn hole_at(center: [f64; 2]) -> Disk {
     }
 }
 
+/// The contour point counts of the holes found.
+fn hole_sizes(found: &ViewDetection) -> Vec<usize> {
+    found
+        .detection
+        .holes
+        .iter()
+        .map(|h| h.contour.len())
+        .collect()
+}
+
 /// One hole, whose 3D contour length is within `tolerance` of the circle's.
 fn assert_one_round_hole(name: &str, found: &ViewDetection, tolerance: f64) {
     let d = &found.detection;
-    let sizes: Vec<usize> = d.holes.iter().map(|h| h.contour.len()).collect();
+    let sizes = hole_sizes(found);
     assert_eq!(
         d.holes.len(),
         1,
@@ -109,12 +119,7 @@ fn poisson_plane_without_hole_has_no_hole() {
     for seed in [2, 3] {
         let points = plane(&Pattern::Poisson, SIDE, DISTANCE, 200_000, &[], seed);
         let found = detect(InputKind::PlyPoints, &points);
-        let sizes: Vec<usize> = found
-            .detection
-            .holes
-            .iter()
-            .map(|h| h.contour.len())
-            .collect();
+        let sizes = hole_sizes(&found);
         assert!(
             sizes.is_empty(),
             "seed {seed}: false holes of {sizes:?} contour points"
@@ -148,12 +153,7 @@ fn two_overlapping_strips_of_different_density_have_no_hole() {
     for ratio in [4.0, 9.0] {
         let points = plane(&Pattern::Strips { ratio }, SIDE, DISTANCE, 150_000, &[], 5);
         let found = detect(InputKind::PlyPoints, &points);
-        let sizes: Vec<usize> = found
-            .detection
-            .holes
-            .iter()
-            .map(|h| h.contour.len())
-            .collect();
+        let sizes = hole_sizes(&found);
         assert!(
             sizes.is_empty(),
             "strips 1:{ratio}: false holes of {sizes:?} contour points"
