@@ -188,7 +188,7 @@ fn child_frames(dir: &Path, mesher: &str, ply: bool, jobs: usize) {
     config.detect.triangulate.mesher =
         Some(lacuna::choice::parse("mesher", mesher).expect("mesher"));
     let ply = ply.then(|| PlyOutput::Dir(out.path().to_path_buf()));
-    let seconds = common::timed_batch(inputs, ply, out.path().join("r.jsonl"), config, jobs);
+    let seconds = common::timed_batch(inputs, ply, None, out.path().join("r.jsonl"), config, jobs);
     println!("{seconds}");
 }
 

@@ -7,18 +7,25 @@
 //! every stage (the report's `timings`: each stage's own thread CPU time), holes
 //! and contour points per frame, and the characterization CPU time per contour
 //! point. The row "1, one core" runs `--jobs 1` pinned to one core (`taskset`).
+//! With `--fill` every frame's repaired depth image is written too (`lacuna
+//! detect --fill DIR`: artifact holes filled, no evidence), so frames/s covers
+//! PNG read to report and repaired image; the stage columns do not include the
+//! fill, which runs on the collector thread.
 //!
 //! ```text
 //! cargo bench --bench frames                          # 3 runs, jobs 1 and 2, 60 synth frames
 //! cargo bench --bench frames -- --runs 5 --synth 60 --jobs 1,2
+//! cargo bench --bench frames -- --fill                # also write the repaired depth images
 //! cargo bench --bench frames -- --keep /tmp/frames    # only write the synthetic frames (for profiling)
 //! ```
 //!
 //! The real frames are read from `$LACUNA_SHARED/data/real/multiview/
 //! 7scenes_tsdf_fusion/frames` (default `LACUNA_SHARED=../shared`, the shared folder
 //! beside the repository) as the 16-bit PNG depth images they are (millimetres,
-//! 0 = no reading, the PNG reader's defaults), with the 7-Scenes intrinsics
-//! (fx = fy = 585, cx = 320, cy = 240) as reader parameters.
+//! 0 = no reading), with the 7-Scenes intrinsics (fx = fy = 585, cx = 320,
+//! cy = 240) as reader parameters and the `7scenes` sensor preset (`--sensor
+//! 7scenes`: 65535 invalid, the projector baseline of the shadow cues), as a user
+//! of these frames runs them.
 //!
 //! The synthetic frames (seeds 0-) are 640 x 480 views of a wall behind six spheres
 //! seen by a structured-light sensor (a shadow beside every sphere) with eight
@@ -48,6 +55,7 @@ fn config(real: bool) -> Config {
     if real {
         let [fx, fy, cx, cy] = SEVEN_SCENES;
         (c.read.fx, c.read.fy, c.read.cx, c.read.cy) = (Some(fx), Some(fy), Some(cx), Some(cy));
+        c.read.sensor = Some(lacuna::io::depth::Sensor::SevenScenes);
     }
     c
 }
@@ -139,11 +147,14 @@ fn prepare_synth(dir: &Path, count: usize) {
     }
 }
 
-/// One batch over the frames in `dir`, report to `report`: prints wall seconds.
-fn child(dir: &Path, real: bool, jobs: usize, report: &Path) {
+/// One batch over the frames in `dir`, report to `report` (and the repaired
+/// depth images into a temporary folder with `fill`): prints wall seconds.
+fn child(dir: &Path, real: bool, jobs: usize, report: &Path, fill: bool) {
+    let out = tempfile::tempdir().expect("temp dir");
     let seconds = common::timed_batch(
         inputs(dir, real),
         None,
+        fill.then(|| lacuna::pipeline::PlyOutput::Dir(out.path().to_path_buf())),
         report.to_path_buf(),
         config(real),
         jobs,
@@ -217,6 +228,7 @@ fn main() {
             args[i + 2] == "real",
             args[i + 3].parse().unwrap_or(1),
             Path::new(&args[i + 4]),
+            args.get(i + 5).is_some_and(|a| a == "fill"),
         );
         return;
     }
@@ -231,6 +243,7 @@ fn main() {
         .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
         .unwrap_or_else(|| vec![1, 2]);
     let pinned = !args.iter().any(|a| a == "--no-pin");
+    let fill = args.iter().any(|a| a == "--fill");
     let tmp = tempfile::tempdir().expect("temp dir");
     let keep = opt("--keep").map(PathBuf::from);
     let root = keep.clone().unwrap_or_else(|| tmp.path().to_path_buf());
@@ -243,7 +256,14 @@ fn main() {
         return;
     }
     let exe = std::env::current_exe().expect("own path");
-    println!("# frames: medians of {runs} runs (wall: the whole batch; stages: CPU ms per frame)");
+    println!(
+        "# frames: medians of {runs} runs (wall: the whole batch{}; stages: CPU ms per frame)",
+        if fill {
+            ", repaired images written"
+        } else {
+            ""
+        }
+    );
     println!(
         "| frames | jobs | frames/s | wall ms / frame | read | triangulate | detect | characterize | CPU ms / frame | holes / frame | contour points / frame | characterize us / contour point |"
     );
@@ -273,6 +293,7 @@ fn main() {
                         if real { "real" } else { "synth" },
                         &j.to_string(),
                         report.to_str().unwrap_or_default(),
+                        if fill { "fill" } else { "no-fill" },
                     ],
                 );
                 walls.push(line.trim().parse().unwrap_or(f64::NAN));

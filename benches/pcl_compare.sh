@@ -2,7 +2,9 @@
 # Side by side on the 50 real 7-Scenes frames, one core each, in one run:
 # PCL's OrganizedFastMesh + OrganizedEdgeBase (compute only, benches/pcl/pcl_frames.cpp)
 # against lacuna's whole pipeline (read, triangulate, detect, characterize, classify,
-# report) with --jobs 1 pinned to the same core.
+# report; --sensor 7scenes) with --jobs 1 pinned to the same core. CPU times (thread
+# CPU for PCL, user + sys of the process for lacuna) next to wall times: on a shared
+# machine the CPU ratio is the one to read.
 #
 #   bash benches/pcl_compare.sh            # needs Debian's libpcl-dev; skips otherwise
 #
@@ -28,18 +30,40 @@ fi
 cargo build --release -q
 median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 taskset -c "$CORE" "$OUT/pcl_frames" 585 585 320 240 "$FRAMES"/*.depth.png > "$OUT/pcl.txt"
+# Columns 2, 3: thread CPU ms; 6, 7: wall ms.
 mesh=$(awk '{print $2}' "$OUT/pcl.txt" | median)
 edges=$(awk '{print $3}' "$OUT/pcl.txt" | median)
 both=$(awk '{print $2 + $3}' "$OUT/pcl.txt" | median)
+both_wall=$(awk '{print $6 + $7}' "$OUT/pcl.txt" | median)
 n=$(ls "$FRAMES"/*.depth.png | wc -l)
+# lacuna: CPU (user + sys) of the whole process, every thread pinned to the same core,
+# and wall time; the report's per-view stage CPU times (read, triangulate, detect,
+# characterize) summed, median over the frames.
 start=$(date +%s.%N)
-taskset -c "$CORE" ./target/release/lacuna detect "$FRAMES"/*.depth.png --fx 585 --fy 585 --cx 320 --cy 240 \
+/usr/bin/time -f "%U %S" -o "$OUT/lacuna.time" taskset -c "$CORE" ./target/release/lacuna detect \
+  "$FRAMES"/*.depth.png --sensor 7scenes --fx 585 --fy 585 --cx 320 --cy 240 \
   --jobs 1 --report "$OUT/lacuna.jsonl" 2>/dev/null
 end=$(date +%s.%N)
-lacuna=$(echo "($end - $start) * 1000 / $n" | bc -l)
-printf '| tool (one core, %d 7-Scenes frames) | ms / frame |\n|---|---|\n' "$n"
-printf '| PCL OrganizedFastMesh (adaptive cut), median | %.1f |\n' "$mesh"
-printf '| PCL OrganizedEdgeBase (NaN boundary, occluding, occluded), median | %.1f |\n' "$edges"
-printf '| PCL both, median of the per-frame sums | %.1f |\n' "$both"
-printf '| lacuna detect, whole batch from file to report, --jobs 1, mean | %.1f |\n' "$lacuna"
-printf '| ratio lacuna / PCL both | %.2f |\n' "$(echo "$lacuna / $both" | bc -l)"
+lacuna_wall=$(echo "($end - $start) * 1000 / $n" | bc -l)
+lacuna_cpu=$(awk -v n="$n" '{print ($1 + $2) * 1000 / n}' "$OUT/lacuna.time")
+stages=$(python3 - "$OUT/lacuna.jsonl" <<'PY'
+import json, statistics, sys
+text, sums, i = open(sys.argv[1]).read(), [], 0
+dec = json.JSONDecoder()
+while i < len(text):
+    if text[i].isspace():
+        i += 1
+        continue
+    report, i = dec.raw_decode(text, i)
+    sums += [sum(v["timings"].values()) * 1e3 for v in report["views"]]
+print(statistics.median(sums))
+PY
+)
+printf '| tool (one core, %d 7-Scenes frames) | CPU ms / frame | wall ms / frame |\n|---|---|---|\n' "$n"
+printf '| PCL OrganizedFastMesh (adaptive cut), median | %.1f | |\n' "$mesh"
+printf '| PCL OrganizedEdgeBase (NaN boundary, occluding, occluded), median | %.1f | |\n' "$edges"
+printf '| PCL both, median of the per-frame sums | %.1f | %.1f |\n' "$both" "$both_wall"
+printf '| lacuna detect --jobs 1, whole process from file to report, mean | %.1f | %.1f |\n' "$lacuna_cpu" "$lacuna_wall"
+printf '| lacuna, median of the per-frame stage CPU sums (read to classes) | %.1f | |\n' "$stages"
+printf '| ratio lacuna / PCL both (whole-process CPU) | %.2f | %.2f |\n' \
+  "$(echo "$lacuna_cpu / $both" | bc -l)" "$(echo "$lacuna_wall / $both_wall" | bc -l)"

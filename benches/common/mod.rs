@@ -9,10 +9,12 @@ use lacuna::io::atomic::Target;
 use lacuna::pipeline::{Job, PlyOutput, run};
 
 /// Runs `inputs` as one batch (timings on, report to `report`, annotated PLY
-/// files to `ply` when given) and returns its wall seconds.
+/// files to `ply` and repaired depth images to `fill` when given) and returns
+/// its wall seconds.
 pub fn timed_batch(
     inputs: Vec<PathBuf>,
     ply: Option<PlyOutput>,
+    fill: Option<PlyOutput>,
     report: PathBuf,
     config: Config,
     jobs: usize,
@@ -21,7 +23,7 @@ pub fn timed_batch(
         inputs: inputs.into_iter().map(Input::Path).collect(),
         ply,
         png: None,
-        fill: None,
+        fill,
         report: Some(Target::Path(report)),
         config,
         jobs,

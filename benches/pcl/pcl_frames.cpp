@@ -2,15 +2,19 @@
 // OrganizedFastMesh (adaptive cut) and
 // OrganizedEdgeBase (NaN boundary, occluding, occluded; depth discontinuity
 // 0.02 x depth, 50 pixels), each timed per frame on one core, compute only
-// (the cloud is built from the 16-bit PNG before the clock starts).
+// (the cloud is built from the 16-bit PNG before the clock starts), in thread
+// CPU time (the machine is shared; lacuna's report timings are thread CPU too)
+// and in wall time.
 //
 // Built and run by benches/pcl_compare.sh only when Debian's libpcl-dev is
 // installed. Usage: pcl_frames FX FY CX CY frame.depth.png...
-// Prints one line per frame: "<file> <mesh ms> <edges ms> <triangles> <edge pixels>".
+// Prints one line per frame:
+// "<file> <mesh CPU ms> <edges CPU ms> <triangles> <edge pixels> <mesh wall ms> <edges wall ms>".
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <limits>
 #include <vector>
 
@@ -21,6 +25,13 @@
 #include <png.h>
 
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+// This thread's CPU time, milliseconds.
+static double cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
 
 // A 16-bit grayscale PNG (millimetres, 0 = no reading) as an organized cloud.
 static Cloud::Ptr read_depth(const char* path, double fx, double fy, double cx, double cy) {
@@ -67,6 +78,7 @@ int main(int argc, char** argv) {
     Cloud::Ptr cloud = read_depth(argv[i], fx, fy, cx, cy);
 
     auto t0 = std::chrono::steady_clock::now();
+    const double c0 = cpu_ms();
     pcl::OrganizedFastMesh<pcl::PointXYZ> mesher;
     mesher.setInputCloud(cloud);
     mesher.setTriangulationType(pcl::OrganizedFastMesh<pcl::PointXYZ>::TRIANGLE_ADAPTIVE_CUT);
@@ -74,6 +86,7 @@ int main(int argc, char** argv) {
     std::vector<pcl::Vertices> polygons;
     mesher.reconstruct(polygons);
     auto t1 = std::chrono::steady_clock::now();
+    const double c1 = cpu_ms();
 
     pcl::OrganizedEdgeBase<pcl::PointXYZ, pcl::Label> edges;
     edges.setInputCloud(cloud);
@@ -85,14 +98,15 @@ int main(int argc, char** argv) {
     std::vector<pcl::PointIndices> label_indices;
     edges.compute(labels, label_indices);
     auto t2 = std::chrono::steady_clock::now();
+    const double c2 = cpu_ms();
 
     size_t edge_pixels = 0;
     for (const auto& l : label_indices) edge_pixels += l.indices.size();
     const auto ms = [](auto a, auto b) {
       return std::chrono::duration<double, std::milli>(b - a).count();
     };
-    std::printf("%s %.3f %.3f %zu %zu\n", argv[i], ms(t0, t1), ms(t1, t2), polygons.size(),
-                edge_pixels);
+    std::printf("%s %.3f %.3f %zu %zu %.3f %.3f\n", argv[i], c1 - c0, c2 - c1, polygons.size(),
+                edge_pixels, ms(t0, t1), ms(t1, t2));
   }
   return 0;
 }
