@@ -75,7 +75,15 @@ fn stages(c: &mut Criterion) {
         });
         let removal = long_edges::remove_long_edges(&v, &m, &config.detect.long_edges);
         g.bench_function(BenchmarkId::new("regions_contours", v.points.len()), |b| {
-            b.iter(|| holes::detect(black_box(&v), &m, &removal.removed, &config.detect.holes))
+            b.iter(|| {
+                holes::detect(
+                    black_box(&v),
+                    &m,
+                    &removal.removed,
+                    &removal.metrics,
+                    &config.detect.holes,
+                )
+            })
         });
         let outcome = process_view(v.clone(), &config).unwrap();
         g.bench_function(BenchmarkId::new("write_ply", v.points.len()), |b| {

@@ -60,7 +60,13 @@ pub fn detect_view(view: &RangeView, params: &Params) -> Result<ViewDetection, T
     let triangulate = t0.elapsed();
     let t1 = ThreadTime::now();
     let removal = long_edges::remove_long_edges(view, &mesh, &params.long_edges);
-    let detection = holes::detect(view, &mesh, &removal.removed, &params.holes);
+    let detection = holes::detect(
+        view,
+        &mesh,
+        &removal.removed,
+        &removal.metrics,
+        &params.holes,
+    );
     let detect = t1.elapsed();
     Ok(ViewDetection {
         mesh,

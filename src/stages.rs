@@ -204,8 +204,19 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
         .collect();
     let mut empty = None;
     let surface = stored_or(&d.surface, &mut empty, || Surface::new(Vec::new()));
-    let mut features =
-        characterize::characterize(&contour, surface, d.view.viewpoint, &config.characterize);
+    // A hole with fewer than `min_contour` points was kept for its rim length in
+    // spacings (scattered views, `holes::Params::min_contour`): its descriptors are
+    // computed on the contour resampled to the fewest points they need.
+    let need = config.characterize.min_points();
+    let resampled = (contour.len() < need && contour.len() < config.detect.holes.min_contour)
+        .then(|| characterize::curve::resample_closed(&contour, need));
+    let mut features = characterize::characterize(
+        resampled.as_deref().unwrap_or(&contour),
+        surface,
+        d.view.viewpoint,
+        &config.characterize,
+    );
+    features.contour_points = contour.len();
     let mut c = hole_cues(d, hole, &contour, config);
     if !d.view.viewpoint_known {
         // Sizes as angles need the sensor's distance; an assumed viewpoint (a

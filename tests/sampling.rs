@@ -201,3 +201,70 @@ fn las_and_ply_points_use_the_same_rule() {
     assert_eq!(sorted(&ply), sorted(&las));
     assert_eq!(ply.removal.count, las.removal.count);
 }
+
+#[test]
+fn small_hole_under_sparse_scan_lines_is_kept_and_characterized() {
+    // Under 1:10 scan lines (100k points on 2 x 2 m: lines ~2 cm apart) a hole of
+    // radius 5 cm is crossed by ~5 lines: its contour has fewer than the 12 points
+    // of `--min-contour`, but its rim spans far more than 12 local spacings, so it
+    // is a hole (not a small region), and its descriptors are computed on the
+    // contour resampled to the 12 points characterization needs.
+    for angle_deg in [0.0, 30.0] {
+        let pattern = Pattern::Lines {
+            ratio: 10.0,
+            angle_deg,
+        };
+        let small = Disk {
+            center: [0.1, -0.05],
+            radius: 0.04,
+        };
+        let points = plane(&pattern, SIDE, DISTANCE, 100_000, &[small], 4);
+        let found = detect(InputKind::PlyPoints, &points);
+        let d = &found.detection;
+        let sizes: Vec<usize> = d.holes.iter().map(|h| h.contour.len()).collect();
+        assert_eq!(
+            sizes.len(),
+            1,
+            "{}: holes of {sizes:?} points",
+            pattern.name()
+        );
+        assert!(
+            sizes[0] < 12,
+            "{}: contour of {} points",
+            pattern.name(),
+            sizes[0]
+        );
+        let length = holes::metric_length(&found.mesh, &found.removal.metrics, &d.holes[0].contour);
+        assert!(
+            length >= 12.0,
+            "{}: rim of {length:.1} spacings",
+            pattern.name()
+        );
+
+        let dir = tempdir();
+        let f32s: Vec<[f32; 3]> = points.iter().map(|p| p.map(|c| c as f32)).collect();
+        let ply = write(
+            dir.path(),
+            "lines.ply",
+            lacuna::synth::encode_points_ply(&f32s, "lines"),
+        );
+        let report = dir.path().join("report.json");
+        run_ok(&["detect", "--no-timings", s(&ply), "--report", s(&report)]);
+        let r: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+        let h = &r["views"][0]["holes"][0];
+        assert_eq!(h["contour_points"].as_u64(), Some(sizes[0] as u64));
+        assert!(h["tangent_entropy"].is_f64(), "{}: {h}", pattern.name());
+        assert_ne!(
+            h["class"],
+            "unclassified",
+            "{}: {}",
+            pattern.name(),
+            h["reason"]
+        );
+    }
+    // Under isotropic sampling points are the rim's length: a small region stays one.
+    let points = plane(&Pattern::Poisson, SIDE, DISTANCE, 100_000, &[], 5);
+    let found = detect(InputKind::PlyPoints, &points);
+    assert!(found.detection.holes.is_empty());
+}

@@ -269,3 +269,47 @@ pub fn tangent_angles(derivs: &[Derivatives]) -> Vec<f64> {
         })
         .collect()
 }
+
+/// `m` points evenly spaced by arc length along the closed polyline `contour`,
+/// the first at `contour[0]`; the contour itself when it has no length or fewer
+/// than 2 points. Lets a short contour (a small hole under sparse scan lines,
+/// kept for its rim length in spacings, [`crate::holes::Params::min_contour`])
+/// meet the `2q + 1` derivative window and the entropy history.
+///
+/// ```
+/// let square = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+/// let r = lacuna::characterize::curve::resample_closed(&square, 8);
+/// assert_eq!(r.len(), 8);
+/// assert!((r[1][0] - 0.5).abs() < 1e-12 && r[1][1].abs() < 1e-12);
+/// assert!((r[7][1] - 0.5).abs() < 1e-12 && r[7][0].abs() < 1e-12);
+/// ```
+pub fn resample_closed(contour: &[P3], m: usize) -> Vec<P3> {
+    let n = contour.len();
+    let seg = |i: usize| crate::geom::dist(contour[i], contour[(i + 1) % n]);
+    let total: f64 = (0..n).map(seg).sum();
+    if n < 2 || total <= 0.0 || !total.is_finite() {
+        return contour.to_vec();
+    }
+    let mut out = Vec::with_capacity(m);
+    let (mut i, mut start) = (0, 0.0);
+    for k in 0..m {
+        let s = total * k as f64 / m as f64;
+        while i + 1 < n && start + seg(i) < s {
+            start += seg(i);
+            i += 1;
+        }
+        let len = seg(i);
+        let t = if len > 0.0 {
+            ((s - start) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let (a, b) = (contour[i], contour[(i + 1) % n]);
+        out.push([
+            a[0] + t * (b[0] - a[0]),
+            a[1] + t * (b[1] - a[1]),
+            a[2] + t * (b[2] - a[2]),
+        ]);
+    }
+    out
+}

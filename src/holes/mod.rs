@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 pub use hole::{Border, Detection, Hole};
 
+use crate::mesh::spacing::{ISOTROPIC_BELOW, Metric, median};
 use crate::mesh::{NONE, TriMesh};
 use crate::view::RangeView;
 use contour::{half_edge, is_boundary, trace_loop};
@@ -38,6 +39,10 @@ pub enum Outer {
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
     /// Regions whose contour has fewer points are noise, only counted (default 12).
+    /// On scattered views (PLY points, LAS/LAZ) a region is also a hole when its
+    /// contour spans at least this many local sampling spacings where the sampling
+    /// is anisotropic, measured in the view's metric ([`crate::mesh::spacing::Metric`]): under sparse scan lines a
+    /// small hole's rim crosses few lines, so it has few points but a long rim.
     pub min_contour: usize,
     /// Border rule for range meshes (default `longest`).
     pub outer: Outer,
@@ -56,12 +61,48 @@ impl Default for Params {
 ///
 /// `removed[t]` says which triangles the long-edge rule removed
 /// ([`crate::mesh::long_edges::remove_long_edges`]); range meshes remove none.
-pub fn detect(view: &RangeView, mesh: &TriMesh, removed: &[bool], params: &Params) -> Detection {
+/// `metrics` are the per-vertex sampling metrics of a scattered view
+/// ([`crate::mesh::long_edges::Removal::metrics`]; empty otherwise): with them, a
+/// region is a hole when its contour has `min_contour` points or, where the
+/// sampling is anisotropic, spans `min_contour` spacings ([`metric_length`]).
+pub fn detect(
+    view: &RangeView,
+    mesh: &TriMesh,
+    removed: &[bool],
+    metrics: &[Metric],
+    params: &Params,
+) -> Detection {
     if mesh.from_mesh {
         detect_mesh(view, mesh, params)
     } else {
-        detect_delaunay(view, mesh, removed, params)
+        detect_delaunay(view, mesh, removed, metrics, params)
     }
+}
+
+/// Whether the sampling around `contour` is anisotropic: the median anisotropy of
+/// its vertices' metrics exceeds [`ISOTROPIC_BELOW`] (below it the metric is made
+/// isotropic).
+fn anisotropic(metrics: &[Metric], contour: &[u32]) -> bool {
+    let a: Vec<f64> = contour
+        .iter()
+        .map(|&v| metrics[v as usize].anisotropy())
+        .collect();
+    median(&a) > ISOTROPIC_BELOW
+}
+
+/// The length of the closed `contour` in local sampling spacings: each edge
+/// measured in the metrics of its two ends, the smaller taken (as the long-edge
+/// test does, so an edge never counts longer than the gap test saw it).
+pub fn metric_length(mesh: &TriMesh, metrics: &[Metric], contour: &[u32]) -> f64 {
+    let n = contour.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (contour[i] as usize, contour[(i + 1) % n] as usize);
+            let (pa, pb) = (mesh.positions[a], mesh.positions[b]);
+            let e = [pb[0] - pa[0], pb[1] - pa[1]];
+            metrics[a].length(e).min(metrics[b].length(e))
+        })
+        .sum()
 }
 
 fn make_hole(
@@ -86,8 +127,17 @@ fn detect_delaunay(
     view: &RangeView,
     mesh: &TriMesh,
     removed: &[bool],
+    metrics: &[Metric],
     params: &Params,
 ) -> Detection {
+    // Under isotropic sampling a rim's points are its length in spacings; only
+    // under anisotropic sampling (scan lines) do they undercount it.
+    let big_enough = |contour: &[u32]| {
+        contour.len() >= params.min_contour
+            || (metrics.len() == mesh.positions.len()
+                && anisotropic(metrics, contour)
+                && metric_length(mesh, metrics, contour) >= params.min_contour as f64)
+    };
     let regions = regions::find_regions(mesh, removed);
     let mut visited = vec![false; 3 * mesh.triangles.len()];
     let mut holes = Vec::new();
@@ -122,7 +172,7 @@ fn detect_delaunay(
             })
             .unwrap_or(0);
         let contour = loops.swap_remove(outer);
-        if contour.len() < params.min_contour {
+        if !big_enough(&contour) {
             small_regions.push(contour);
             continue;
         }

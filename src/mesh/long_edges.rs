@@ -65,6 +65,9 @@ pub struct Removal {
     pub count: usize,
     /// Median of `h(v)` over the points of the mesh (2D domain units).
     pub median_spacing: f64,
+    /// The per-vertex sampling metrics of scattered views (empty for organized
+    /// views, meshes and `--k`): [`crate::holes`] measures contour lengths in them.
+    pub metrics: Vec<Metric>,
 }
 
 /// The k of the k-th shortest edge rule for organized views and meshes.
@@ -110,6 +113,7 @@ pub fn remove_long_edges(view: &RangeView, mesh: &TriMesh, params: &Params) -> R
             removed: vec![false; mesh.triangles.len()],
             count: 0,
             median_spacing,
+            metrics: Vec::new(),
         };
     }
     let vp = view.viewpoint;
@@ -163,9 +167,14 @@ pub fn remove_long_edges(view: &RangeView, mesh: &TriMesh, params: &Params) -> R
         }
     }
     let count = removed.iter().filter(|&&r| r).count();
+    let metrics = match gap {
+        Gap::Metric(m) => m,
+        Gap::Shortest(_) => Vec::new(),
+    };
     Removal {
         removed,
         count,
         median_spacing,
+        metrics,
     }
 }

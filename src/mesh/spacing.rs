@@ -258,11 +258,11 @@ fn fit_metric(edges: &[[f64; 2]], scratch: &mut Vec<f64>) -> Metric {
 }
 
 /// Principal spacing ratios below this are taken as isotropic sampling.
-const ISOTROPIC_BELOW: f64 = 1.5;
+pub const ISOTROPIC_BELOW: f64 = 1.5;
 
 /// Principal spacing ratios above this are kept as fitted; in between, the ratio
 /// is shrunk towards 1 (in log scale, linearly in log ratio).
-const ANISOTROPIC_ABOVE: f64 = 3.0;
+pub const ANISOTROPIC_ABOVE: f64 = 3.0;
 
 /// Shrinks a weak fitted anisotropy towards isotropy, keeping the principal
 /// directions and `det(M)`. Random sampling fits ratios of 1.1-1.4 by chance,
