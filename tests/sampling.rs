@@ -97,11 +97,18 @@ fn poisson_plane_of_200k_points_with_one_hole_gives_exactly_that_hole() {
     let holes = v["holes"].as_array().expect("holes");
     let sizes: Vec<&serde_json::Value> = holes.iter().map(|h| &h["contour_points"]).collect();
     assert_eq!(holes.len(), 1, "holes of {sizes:?} contour points");
-    let perimeter = holes[0]["perimeter"].as_f64().unwrap();
-    let expected = 2.0 * PI * RADIUS;
+    // The issue's target in its own units: the contour's length over the mean
+    // spacing sqrt(area / points) within 10 % of 2 pi r over the mean spacing.
+    let mean_spacing = (SIDE * SIDE / 200_000.0).sqrt();
+    let length = holes[0]["perimeter"].as_f64().unwrap() / mean_spacing;
+    let expected = 2.0 * PI * RADIUS / mean_spacing;
+    eprintln!(
+        "poisson 200k: contour {} points, {length:.1} mean spacings (2 pi r: {expected:.1})",
+        sizes[0]
+    );
     assert!(
-        (perimeter - expected).abs() <= 0.1 * expected,
-        "contour length {perimeter:.4}, circle {expected:.4}"
+        (length - expected).abs() <= 0.1 * expected,
+        "contour length {length:.1} mean spacings, circle {expected:.1}"
     );
     // The reported spacing is the random sampling's: sqrt(area / points) times
     // the median Delaunay edge of a Poisson process (about 1.0-1.1 of it), in the
@@ -112,6 +119,59 @@ fn poisson_plane_of_200k_points_with_one_hole_gives_exactly_that_hole() {
         (0.9 * mean..1.3 * mean).contains(&spacing),
         "spacing {spacing}, sqrt(area / n) {mean}"
     );
+}
+
+/// The issue's larger case (1.94 M points: 719 holes with the 2nd-shortest-edge
+/// rule): the round hole, within 10 % of the circle's length, and false holes
+/// within the issue's 1 per 1M points. Heavy (two seeds, about 30 s each in
+/// release): `cargo test --release --test sampling -- --ignored --nocapture`.
+#[test]
+#[ignore = "1.94 M points: run in release"]
+fn poisson_plane_of_1_94m_points_has_its_hole_and_at_most_1_false_per_million() {
+    let n = 1_940_000;
+    for seed in [5, 6] {
+        let points = plane(
+            &Pattern::Poisson,
+            SIDE,
+            DISTANCE,
+            n,
+            &[hole_at([0.0, 0.0])],
+            seed,
+        );
+        let found = detect(InputKind::PlyPoints, &points);
+        let d = &found.detection;
+        let mean_spacing = (SIDE * SIDE / n as f64).sqrt();
+        let circle = 2.0 * PI * RADIUS;
+        let round: Vec<&holes::Hole> = d
+            .holes
+            .iter()
+            .filter(|h| (h.perimeter - circle).abs() <= 0.1 * circle)
+            .collect();
+        let false_holes: Vec<usize> = d
+            .holes
+            .iter()
+            .filter(|h| (h.perimeter - circle).abs() > 0.1 * circle)
+            .map(|h| h.contour.len())
+            .collect();
+        eprintln!(
+            "poisson 1.94M seed {seed}: {} points, {} small regions, round hole {:?} \
+             mean spacings (2 pi r: {:.1}), false holes of {false_holes:?} contour points",
+            points.len(),
+            d.small_regions.len(),
+            round
+                .iter()
+                .map(|h| format!("{:.1}", h.perimeter / mean_spacing))
+                .collect::<Vec<_>>(),
+            circle / mean_spacing
+        );
+        assert_eq!(round.len(), 1, "seed {seed}: round holes");
+        assert!(
+            false_holes.len() as f64 <= points.len() as f64 / 1e6,
+            "seed {seed}: {} false holes in {} points",
+            false_holes.len(),
+            points.len()
+        );
+    }
 }
 
 #[test]
@@ -129,7 +189,9 @@ fn poisson_plane_without_hole_has_no_hole() {
 
 #[test]
 fn line_scans_with_one_hole_give_that_hole_at_every_angle_and_ratio() {
-    for ratio in [5.0, 10.0] {
+    // Up to 1:30 (lines sqrt(30) ~ 5.5 mean spacings apart, 30 along-line
+    // spacings: a shortest-edge spacing cuts every across-line edge there).
+    for ratio in [5.0, 10.0, 30.0] {
         for angle_deg in [0.0, 30.0, 45.0, 80.0] {
             let pattern = Pattern::Lines { ratio, angle_deg };
             let points = plane(
