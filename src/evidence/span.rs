@@ -20,6 +20,10 @@ use super::camera::{Camera, DepthMap};
 /// The far side of a rim split must hold at least this share of its pixels.
 pub const FAR_SIDE_MIN_SHARE: f64 = 0.2;
 
+/// Behind a stepped rim, free space must reach this share of the step's depth
+/// (the rim's 10th to 90th percentile of depth) behind the spanning surface.
+pub const STEP_MARGIN_SHARE: f64 = 0.25;
+
 /// A hole's region with the spanning surface's depth at each pixel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Span {
@@ -29,6 +33,30 @@ pub struct Span {
     pub depth: Vec<f64>,
     /// Whether the rim was split across a depth step (its near side free).
     pub stepped: bool,
+    /// The rim's own layers at each pixel: the depth interpolated (in span
+    /// values, linear on planes) between the two rim pixels that end the
+    /// pixel's row run and its column run of region pixels; NaN where a run
+    /// does not end on measured rim pixels at both ends.
+    pub layers: Vec<[f64; 2]>,
+    /// The least free-space margin of the hole, added to the sensor's: a share
+    /// ([`STEP_MARGIN_SHARE`]) of the rim's depth step when the rim is stepped
+    /// (0 otherwise).
+    pub step_margin: f64,
+}
+
+impl Span {
+    /// The candidate depths of the spanning surface at pixel `k`: the
+    /// membrane's and the finite [`Span::layers`].
+    pub fn candidates(&self, k: usize) -> impl Iterator<Item = f64> + '_ {
+        std::iter::once(self.depth[k])
+            .chain(self.layers[k])
+            .filter(|d| d.is_finite())
+    }
+
+    /// The farthest candidate depth at pixel `k` (NaN when none is finite).
+    pub fn farthest(&self, k: usize) -> f64 {
+        self.candidates(k).fold(f64::NAN, f64::max)
+    }
 }
 
 /// Pixels inside the closed polygon through `contour` (pixel positions), minus
@@ -150,11 +178,68 @@ pub fn span(map: &DepthMap, pixels: Vec<usize>, margin: &dyn Fn(f64) -> f64) -> 
         .map(|&j| (j, map.camera.span_value(map.depth[j])))
         .collect();
     let values = membrane(&pixels, &slot, &pinned, map.width, &neighbours, &map.camera);
+    let layers = run_layers(map, &pixels, &slot);
+    let step_margin = if stepped {
+        let q = |f: f64| depths[((depths.len() - 1) as f64 * f).round() as usize];
+        STEP_MARGIN_SHARE * (q(0.9) - q(0.1)).max(0.0)
+    } else {
+        0.0
+    };
     Some(Span {
+        step_margin,
         depth: values.iter().map(|&s| map.camera.span_depth(s)).collect(),
         pixels,
         stepped,
+        layers,
     })
+}
+
+/// The rim's layers along each region pixel's row run (`[0]`) and column run
+/// (`[1]`): the span value interpolated linearly between the run's two end rim
+/// pixels, as a depth; NaN where an end is unmeasured or off the image. Where the
+/// rim is two layers (a shadow between thin legs with the floor above and below
+/// it), one membrane spans neither; the run across the region from floor to
+/// floor follows the floor.
+fn run_layers(
+    map: &DepthMap,
+    pixels: &[usize],
+    slot: &std::collections::HashMap<usize, usize>,
+) -> Vec<[f64; 2]> {
+    let (w, h) = (map.width as usize, map.height as usize);
+    let cam = &map.camera;
+    let mut out = vec![[f64::NAN; 2]; pixels.len()];
+    let measured = |j: usize| !slot.contains_key(&j) && map.depth[j].is_finite();
+    for &i in pixels {
+        let (u, v) = (i % w, i / w);
+        // (start index, step, whether the pixel before the start is inside the image)
+        for (axis, step, before_ok) in [(0usize, 1usize, u > 0), (1, w, v > 0)] {
+            if !before_ok || slot.contains_key(&(i - step)) {
+                continue;
+            }
+            let mut e = i;
+            let inside = |e: usize| {
+                if axis == 0 {
+                    e % w + 1 < w
+                } else {
+                    e / w + 1 < h
+                }
+            };
+            while inside(e) && slot.contains_key(&(e + step)) {
+                e += step;
+            }
+            let (a, b) = (i - step, e + step);
+            if !inside(e) || !measured(a) || !measured(b) {
+                continue;
+            }
+            let (sa, sb) = (cam.span_value(map.depth[a]), cam.span_value(map.depth[b]));
+            let n = (b - a) / step;
+            for t in 1..n {
+                let s = sa + (sb - sa) * t as f64 / n as f64;
+                out[slot[&(a + t * step)]][axis] = cam.span_depth(s);
+            }
+        }
+    }
+    out
 }
 
 /// The near sides of local depth steps: the rim pixels that end a row or a
@@ -425,5 +510,103 @@ mod tests {
                 "pixel {i}: {d} vs the floor's {want}"
             );
         }
+    }
+
+    #[test]
+    fn the_rims_layers_follow_the_floor_between_two_legs() {
+        // Legs left and right of the hole (1/z = 1.0), the floor above and below
+        // it receding with the row (1/z = 0.8 - 0.01 v): the column runs span
+        // the floor, the row runs the legs.
+        let floor = |v: u32| 1.0 / (0.8 - 0.01 * f64::from(v));
+        let hole = |u: u32, v: u32| (3..=7).contains(&u) && (3..=7).contains(&v);
+        let map = map_with(12, 12, |u, v| {
+            (!hole(u, v)).then(|| if (3..=7).contains(&u) { floor(v) } else { 1.0 })
+        });
+        let px = region(&square(2, 8), 12, 12);
+        let s = span(&map, px, &|z| 0.05 * z).unwrap();
+        for (k, &i) in s.pixels.iter().enumerate() {
+            let want = floor((i / 12) as u32);
+            assert!(
+                (s.layers[k][1] - want).abs() < 1e-9,
+                "{:?} vs {want}",
+                s.layers[k]
+            );
+            assert!((s.layers[k][0] - 1.0).abs() < 1e-9, "{:?}", s.layers[k]);
+            assert!(s.farthest(k) >= want - 1e-9);
+        }
+    }
+
+    /// A span over the 5 x 5 hole of a 12 x 12 map, with the given membrane
+    /// depth, layers and step margin.
+    fn hand_span(depth: f64, layers: [f64; 2], step_margin: f64) -> Span {
+        let pixels = region(&square(2, 8), 12, 12);
+        let n = pixels.len();
+        Span {
+            pixels,
+            depth: vec![depth; n],
+            stepped: step_margin > 0.0,
+            layers: vec![layers; n],
+            step_margin,
+        }
+    }
+
+    /// The votes of a neighbour at the hole's own pose that measured depth
+    /// `seen` at every pixel.
+    fn votes_of(span: &Span, seen: f64) -> crate::evidence::vote::Votes {
+        use crate::evidence::vote::{Gates, Votes, vote_neighbour};
+        let map = map_with(12, 12, |_, _| Some(1.0));
+        let other = map_with(12, 12, |_, _| Some(seen));
+        let mut v = Votes::new(span.pixels.len());
+        let tol = |z: f64| 0.01 * z;
+        let margin = |z: f64| 0.05 * z;
+        let gates = Gates {
+            tol: &tol,
+            margin: &margin,
+        };
+        vote_neighbour(
+            &map,
+            span,
+            &other,
+            &crate::pose::Pose::IDENTITY,
+            &mut v,
+            &gates,
+        );
+        v
+    }
+
+    #[test]
+    fn free_space_must_reach_behind_the_far_layer() {
+        // The membrane at the legs' depth (1 m), the column layer on the floor
+        // (1.5 m). A neighbour that sees the floor saw surface, not free space;
+        // one that sees 2 m away saw through.
+        let s = hand_span(1.0, [f64::NAN, 1.5], 0.0);
+        let floor = votes_of(&s, 1.5);
+        assert!(floor.surface.iter().all(|&b| b) && floor.free.iter().all(|&b| !b));
+        let behind = votes_of(&s, 2.0);
+        assert!(behind.free.iter().all(|&b| b));
+        // With the membrane alone, the floor would have been seen through.
+        let alone = votes_of(&hand_span(1.0, [f64::NAN; 2], 0.0), 1.5);
+        assert!(alone.free.iter().all(|&b| b));
+    }
+
+    #[test]
+    fn a_stepped_rim_needs_free_space_behind_a_share_of_its_step() {
+        // Sensor margin 5 cm at 1 m; a step margin of 20 cm: 10 cm behind is no
+        // vote, 30 cm behind is free space.
+        let s = hand_span(1.0, [f64::NAN; 2], 0.2);
+        let v = votes_of(&s, 1.1);
+        assert!(v.free.iter().all(|&b| !b) && v.surface.iter().all(|&b| !b));
+        assert!(votes_of(&s, 1.3).free.iter().all(|&b| b));
+        // The step margin comes from the rim: a quarter of its depth range.
+        let hole = |u: u32, v: u32| (3..=7).contains(&u) && (3..=7).contains(&v);
+        let stepped = map_with(12, 12, |u, v| {
+            (!hole(u, v)).then_some(if u < 5 { 1.0 } else { 2.0 })
+        });
+        let sp = span(&stepped, region(&square(2, 8), 12, 12), &|z| 0.05 * z).unwrap();
+        assert!(
+            (sp.step_margin - STEP_MARGIN_SHARE).abs() < 1e-9,
+            "{}",
+            sp.step_margin
+        );
     }
 }

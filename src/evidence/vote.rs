@@ -6,8 +6,12 @@
 //! what the neighbour measured at that pixel:
 //!
 //! * `D > d + margin`: the neighbour's ray passed through `X` and ended clearly
-//!   behind it: free space at `X` (**seen through**);
-//! * `|D - d| <= tol`: the neighbour measured surface at `X` (**surface seen**);
+//!   behind it: free space at `X` (**seen through**); `X` is the farthest of
+//!   the spanning surface's candidates at the pixel (the membrane and the rim's
+//!   own layers, [`Span::layers`]), so a shadow whose rim is a near layer (legs)
+//!   beside a far one (the floor) is seen through only behind the far layer;
+//! * `|D - d| <= tol`: the neighbour measured surface at `X`, on any candidate
+//!   (**surface seen**);
 //! * otherwise (no reading, something in front of `X`, outside the image): no
 //!   vote.
 //!
@@ -50,28 +54,41 @@ impl Votes {
         }
     }
 
-    /// Pixel `k`'s vote from a view that measured depth `measured` where the
-    /// hole's surface would be at depth `d`: free space when the view saw
-    /// farther than `d + margin(d)`, surface within `tol(d)` ([`Gates`]); returns whether
+    /// Pixel `k`'s vote from a view: `far` is what it measured where the
+    /// farthest candidate of the spanning surface would be, `(measured,
+    /// depth)`; `near` the same for every candidate. Free space when the view
+    /// saw farther than the farthest candidate by `margin(d)`, surface when it
+    /// measured within `tol(d)` of any candidate ([`Gates`]); returns whether
     /// it voted (never on a missing measurement).
-    fn cast(&mut self, k: usize, measured: f64, d: f64, gates: &Gates) -> bool {
-        if !measured.is_finite() {
-            false
-        } else if measured > d + (gates.margin)(d) {
+    fn cast(
+        &mut self,
+        k: usize,
+        far: Option<(f64, f64)>,
+        all: impl Iterator<Item = Option<(f64, f64)>>,
+        gates: &Gates,
+    ) -> bool {
+        if let Some((measured, d)) = far
+            && measured.is_finite()
+            && measured > d + (gates.margin)(d)
+        {
             self.free[k] = true;
-            true
-        } else if (measured - d).abs() <= (gates.tol)(d) {
-            self.surface[k] = true;
-            true
-        } else {
-            false
+            return true;
         }
+        for (measured, d) in all.flatten() {
+            if measured.is_finite() && (measured - d).abs() <= (gates.tol)(d) {
+                self.surface[k] = true;
+                return true;
+            }
+        }
+        false
     }
 
-    /// The votes of one view on every span pixel `k` whose surface depth `d`
-    /// is known: `look(i, d)` says what the view measured for span pixel `i`
-    /// and where it would see that surface (`(measured, depth)`, `None`:
-    /// outside its image); returns whether it gave any.
+    /// The votes of one view on every span pixel `k`: `look(i, d)` says what
+    /// the view measured for span pixel `i` and where it would see the
+    /// surface at depth `d` of the hole's view (`(measured, depth)`, `None`:
+    /// outside its image); returns whether it gave any. Free space must reach
+    /// behind the farthest candidate surface ([`Span::farthest`]: the rim's
+    /// far layer, not a membrane between the layers); surface may be on any.
     fn cast_all(
         &mut self,
         span: &Span,
@@ -79,12 +96,22 @@ impl Votes {
         mut look: impl FnMut(usize, f64) -> Option<(f64, f64)>,
     ) -> bool {
         let mut any = false;
-        for (k, (&i, &d)) in span.pixels.iter().zip(&span.depth).enumerate() {
-            if d.is_finite()
-                && let Some((measured, d)) = look(i, d)
-            {
-                any |= self.cast(k, measured, d, gates);
+        let margin = |d: f64| (gates.margin)(d).max(span.step_margin);
+        let gates = &Gates {
+            tol: gates.tol,
+            margin: &margin,
+        };
+        for (k, &i) in span.pixels.iter().enumerate() {
+            let far = span.farthest(k);
+            if !far.is_finite() {
+                continue;
             }
+            let seen_far = look(i, far);
+            let mut all = [None; 3];
+            for (slot, d) in all.iter_mut().zip(span.candidates(k)) {
+                *slot = if d == far { seen_far } else { look(i, d) };
+            }
+            any |= self.cast(k, seen_far, all.into_iter(), gates);
         }
         any
     }
