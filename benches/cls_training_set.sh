@@ -34,6 +34,9 @@ bash "$B" data "$OUT" held_furn 10000 200 --scenes furniture
 # the changed-settings set of the robustness check: furniture scenes, twice the noise,
 # a 0.6x baseline, 320 x 240
 W=320 H=240 bash "$B" data "$OUT" held_cross 10000 200 --scenes furniture --noise-scale 2 --baseline-scale 0.6
+# the widened simulator (issue #13 item 4): the held-out benchmark scenes with plates
+# 1-4 cm thick, their openings with inner walls (evaluation only, not in training)
+bash "$B" data "$OUT" held_thick 10000 200 --thickness 0.04
 
 # real: the judged holes of data/real_labels.tsv (evaluation only)
 S="$OUT/stanford_judged"

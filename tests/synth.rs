@@ -330,6 +330,72 @@ fn furniture_scenes_have_slat_openings_thin_legs_people_shadows_and_glossy_dropo
 }
 
 #[test]
+fn thick_plates_give_openings_inner_walls_and_change_nothing_else() {
+    let (w, h) = (128, 96);
+    let thick = Variant {
+        thickness: 0.04,
+        ..Variant::default()
+    };
+    // zero thickness is the benchmark generator (pinned above)
+    let zero = Variant {
+        thickness: 0.0,
+        ..Variant::default()
+    };
+    assert_eq!(
+        scene_files(&random_scene_with(3, 64, 48, &zero), "s").unwrap(),
+        scene_files(&random_scene(3, 64, 48), "s").unwrap()
+    );
+    let (mut slabs, mut wall_pixels, mut thin_wall_pixels) = (0, 0, 0);
+    // pixels that cross a cutout and then measure the plate itself: its inner wall
+    let walls = |s: &Scene| {
+        let r = lacuna::synth::sensor::render(s);
+        r.pixels
+            .iter()
+            .filter(|p| {
+                matches!((p.portal, p.hit), (Some((a, _)), Some((b, _))) if a == b)
+                    && p.point.is_some()
+            })
+            .count()
+    };
+    for seed in 0..16 {
+        let base = random_scene(seed, w, h);
+        let s = random_scene_with(seed, w, h, &thick);
+        assert_eq!(s.sensor, base.sensor);
+        assert_eq!(s.objects.len(), base.objects.len());
+        for (a, b) in s.objects.iter().zip(&base.objects) {
+            assert_eq!((&a.name, &a.patches), (&b.name, &b.patches));
+            match (&a.placed.shape, &b.placed.shape) {
+                (
+                    Shape::Slab { half, cutouts, z },
+                    Shape::Plate {
+                        half: h0,
+                        cutouts: c0,
+                    },
+                ) => {
+                    slabs += 1;
+                    assert_eq!((half, cutouts), (h0, c0));
+                    assert!(!cutouts.is_empty());
+                    let t = z[1] - z[0];
+                    assert!((0.01 - 1e-12..=0.04).contains(&t), "{z:?}");
+                    // the face the camera sees stays where the plate was
+                    let camera = a.placed.frame.to_local([0.0; 3])[2];
+                    assert_eq!(if camera >= 0.0 { z[1] } else { z[0] }, 0.0, "{z:?}");
+                }
+                (Shape::Plate { cutouts, .. }, Shape::Plate { .. }) => {
+                    assert!(cutouts.is_empty())
+                }
+                (x, y) => assert_eq!(format!("{x:?}"), format!("{y:?}")),
+            }
+        }
+        wall_pixels += walls(&s);
+        thin_wall_pixels += walls(&base);
+    }
+    assert!(slabs >= 8, "{slabs}");
+    assert_eq!(thin_wall_pixels, 0);
+    assert!(wall_pixels >= 20, "{wall_pixels}");
+}
+
+#[test]
 fn the_true_depth_is_the_surface_behind_every_artifact() {
     let scene = random_scene(11, 96, 72);
     let render = lacuna::synth::sensor::render(&scene);

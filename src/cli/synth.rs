@@ -46,6 +46,10 @@ stage_args! {
         #[arg(long, help = dflt("Scales the projector baseline (1: 4-15 cm)", defaults().variant.baseline_scale))]
         baseline_scale: Option<f64> => |p, v| p.variant.baseline_scale = v,
 
+        #[arg(long, value_name = "METRES",
+              help = dflt("Largest thickness of the plates with designed openings (plates, cabinets, chair backs): each gets 25-100 % of it, so its openings have inner walls; 0: zero-thickness plates (the benchmark's scenes)", defaults().variant.thickness))]
+        thickness: Option<f64> => |p, v| p.variant.thickness = v,
+
         #[arg(long, value_parser = ["random", "left", "right", "above", "below"],
               help = dflt("Projector side: random (along x, either side), left, right, above, below", "random"))]
         projector: Option<String> => |p, v| p.variant.projector = match v.as_str() {

@@ -300,9 +300,10 @@ pub fn label(scene: &Scene, render: &Render, name: &str) -> Truth {
         let (cause, object, shape, behind) = match obj_of {
             Some(o) => {
                 let (cause, shape) = match (&scene.objects[o].placed.shape, class[first]) {
-                    (Shape::Plate { cutouts, .. }, Class::Opening(_, c)) => {
-                        ("plate_opening", cutouts.get(c).map(|x| x.kind()))
-                    }
+                    (
+                        Shape::Plate { cutouts, .. } | Shape::Slab { cutouts, .. },
+                        Class::Opening(_, c),
+                    ) => ("plate_opening", cutouts.get(c).map(|x| x.kind())),
                     (Shape::Shell { cutouts, .. }, Class::Opening(_, c)) => {
                         ("shell_opening", cutouts.get(c).map(|x| x.kind()))
                     }

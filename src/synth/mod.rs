@@ -267,6 +267,12 @@ pub fn synth(
             v.noise_scale, v.baseline_scale
         )));
     }
+    if !ok(v.thickness) || v.thickness > 1.0 {
+        return Err(SynthError::Params(format!(
+            "plate thickness {} must be finite and within 0..1 m",
+            v.thickness
+        )));
+    }
     std::fs::create_dir_all(dir).map_err(|source| SynthError::Folder {
         path: dir.display().to_string(),
         source,

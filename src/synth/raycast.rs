@@ -171,6 +171,46 @@ impl Cutout {
             }
         }
     }
+    /// The unit outward normal of the cutout's outline near point `p` (on or
+    /// close to the outline), in surface coordinates: the direction in which
+    /// `p` leaves the cutout.
+    pub fn outward(&self, p: [f64; 2]) -> [f64; 2] {
+        let (c, angle) = match *self {
+            Cutout::Circle { c, .. } => (c, 0.0),
+            Cutout::Ellipse { c, angle, .. }
+            | Cutout::Slot { c, angle, .. }
+            | Cutout::RoundRect { c, angle, .. } => (c, angle),
+        };
+        let q = rotate2(p, c, angle);
+        let g = match *self {
+            Cutout::Circle { .. } => q,
+            Cutout::Ellipse { a, b, .. } => [q[0] / (a * a), q[1] / (b * b)],
+            Cutout::Slot { half_len, .. } => [q[0] - q[0].clamp(-half_len, half_len), q[1]],
+            Cutout::RoundRect { half, r, .. } => {
+                let inner = [(half[0] - r).max(0.0), (half[1] - r).max(0.0)];
+                let g = [
+                    q[0] - q[0].clamp(-inner[0], inner[0]),
+                    q[1] - q[1].clamp(-inner[1], inner[1]),
+                ];
+                if g[0].hypot(g[1]) > 1e-12 {
+                    g
+                } else if q[0].abs() / half[0] > q[1].abs() / half[1] {
+                    [q[0].signum(), 0.0]
+                } else {
+                    [0.0, q[1].signum()]
+                }
+            }
+        };
+        // back from the cutout's rotated frame (rotate2 turns by -angle)
+        let (s, co) = angle.sin_cos();
+        let w = [co * g[0] - s * g[1], s * g[0] + co * g[1]];
+        let n = w[0].hypot(w[1]);
+        if n > 0.0 {
+            [w[0] / n, w[1] / n]
+        } else {
+            [1.0, 0.0]
+        }
+    }
     /// Area of the cutout, square metres.
     pub fn area(&self) -> f64 {
         use std::f64::consts::PI;
@@ -202,6 +242,20 @@ pub enum Shape {
         half: [f64; 2],
         /// Designed openings.
         cutouts: Vec<Cutout>,
+    },
+    /// A plate with a thickness: the solid `|x| <= half[0]`, `|y| <= half[1]`,
+    /// `z[0] <= z <= z[1]`, with cutouts in `(x, y)` going through it. A ray
+    /// entering a cutout crosses it as a portal (the face's `cutout = Some(k)`)
+    /// and then either leaves through the other face (a second portal) or meets
+    /// the cutout's inner wall, a solid surface whose normal lies in the plate's
+    /// plane; a ray entering beside the plate may meet its side faces.
+    Slab {
+        /// Half extents.
+        half: [f64; 2],
+        /// Designed openings, through the whole thickness.
+        cutouts: Vec<Cutout>,
+        /// The local z range of the solid, `z[0] < z[1]`.
+        z: [f64; 2],
     },
     /// A cylindrical shell section around the local y axis: points
     /// `(R sin phi, y, -R cos phi)`, `|phi| <= half_angle`, `|y| <= half_height`;
@@ -289,6 +343,7 @@ impl Shape {
                     cutout: cutout_of(cutouts, uv),
                 });
             }
+            Shape::Slab { half, cutouts, z } => thick_plate_hits(o, d, *half, cutouts, *z, out),
             Shape::Shell {
                 radius,
                 half_angle,
@@ -391,6 +446,105 @@ impl Shape {
                 }
             }
         }
+    }
+}
+
+/// The hits of a local ray on a [`Shape::Slab`]: the entry face (a surface, or
+/// a portal when the entry point lies in a cutout), then for a portal the exit
+/// portal or the cutout's inner wall; a ray entering beside the plate's outline
+/// and reaching the solid meets a side face.
+fn thick_plate_hits(
+    o: V3,
+    d: V3,
+    half: [f64; 2],
+    cutouts: &[Cutout],
+    z: [f64; 2],
+    out: &mut Vec<Hit>,
+) {
+    if d[2].abs() < EPS {
+        return;
+    }
+    let (ta, tb) = ((z[0] - o[2]) / d[2], (z[1] - o[2]) / d[2]);
+    let (t0, t1) = (ta.min(tb), ta.max(tb));
+    if t0 <= EPS {
+        return;
+    }
+    let at = |t: f64| {
+        let p = add(o, scale(d, t));
+        [p[0], p[1]]
+    };
+    let in_rect = |q: [f64; 2]| q[0].abs() <= half[0] && q[1].abs() <= half[1];
+    // the first parameter in (lo, hi] where `inside` turns from true to false
+    let leave = |mut lo: f64, mut hi: f64, inside: &dyn Fn([f64; 2]) -> bool| {
+        for _ in 0..48 {
+            let m = 0.5 * (lo + hi);
+            if inside(at(m)) { lo = m } else { hi = m }
+        }
+        hi
+    };
+    let face = if d[2] < 0.0 {
+        [0.0, 0.0, 1.0]
+    } else {
+        [0.0, 0.0, -1.0]
+    };
+    let (p0, p1) = (at(t0), at(t1));
+    if in_rect(p0) {
+        let Some(k) = cutout_of(cutouts, p0) else {
+            out.push(Hit {
+                t: t0,
+                normal: face,
+                front: true,
+                uv: p0,
+                cutout: None,
+            });
+            return;
+        };
+        out.push(Hit {
+            t: t0,
+            normal: face,
+            front: true,
+            uv: p0,
+            cutout: Some(k),
+        });
+        let hole = &cutouts[k];
+        if hole.contains(p1) {
+            out.push(Hit {
+                t: t1,
+                normal: scale(face, -1.0),
+                front: false,
+                uv: p1,
+                cutout: Some(k),
+            });
+            return;
+        }
+        // cutouts are convex and lie inside the outline with a margin: the ray
+        // leaves this one into the solid, through its inner wall
+        let t = leave(t0, t1, &|q| hole.contains(q));
+        let q = at(t);
+        let g = hole.outward(q);
+        out.push(Hit {
+            t,
+            normal: [-g[0], -g[1], 0.0],
+            front: true,
+            uv: q,
+            cutout: None,
+        });
+    } else if in_rect(p1) && cutout_of(cutouts, p1).is_none() {
+        // through a side face: where the track enters the outline
+        let t = leave(t0, t1, &|q| !in_rect(q));
+        let q = at(t);
+        let normal = if q[0].abs() - half[0] > q[1].abs() - half[1] {
+            [q[0].signum(), 0.0, 0.0]
+        } else {
+            [0.0, q[1].signum(), 0.0]
+        };
+        out.push(Hit {
+            t,
+            normal,
+            front: true,
+            uv: q,
+            cutout: None,
+        });
     }
 }
 
@@ -623,9 +777,9 @@ impl Placed {
 mod tests {
     use super::*;
 
-    #[test]
-    fn cutouts_contain_their_centers_and_not_far_points() {
-        let shapes = [
+    /// One cutout of each kind, centred on (1, 1).
+    fn one_of_each_cutout() -> [Cutout; 4] {
+        [
             Cutout::Circle {
                 c: [1.0, 1.0],
                 r: 0.5,
@@ -648,11 +802,113 @@ mod tests {
                 r: 0.05,
                 angle: 0.2,
             },
-        ];
+        ]
+    }
+
+    #[test]
+    fn cutouts_contain_their_centers_and_not_far_points() {
+        let shapes = one_of_each_cutout();
         for s in shapes {
             assert!(s.contains([1.0, 1.0]), "{s:?}");
             assert!(!s.contains([2.0, 2.0]), "{s:?}");
             assert!(s.area() > 0.0);
+        }
+    }
+
+    #[test]
+    fn a_slab_opening_is_a_portal_with_an_inner_wall() {
+        // a 4 cm thick plate at 2 m, a circular opening of radius 10 cm
+        let slab = Placed {
+            shape: Shape::Slab {
+                half: [0.5, 0.5],
+                cutouts: vec![Cutout::Circle {
+                    c: [0.0, 0.0],
+                    r: 0.1,
+                }],
+                z: [0.0, 0.04],
+            },
+            frame: Frame::new([0.0, 0.0, 2.0], 0.0, 0.0, 0.0),
+        };
+        // straight through the centre: entry and exit portals, no surface
+        let h = slab.hits([0.0; 3], [0.0, 0.0, 1.0]);
+        assert_eq!(h.len(), 2, "{h:?}");
+        assert!(h.iter().all(|h| h.cutout == Some(0)));
+        assert!((h[0].t - 2.0).abs() < 1e-9 && (h[1].t - 2.04).abs() < 1e-9);
+        // on the material: the face, facing the camera
+        let h = slab.hits([0.0; 3], normalize([0.2, 0.0, 2.0]));
+        assert_eq!(h.len(), 1);
+        assert_eq!(h[0].cutout, None);
+        assert!(h[0].normal[2] < -0.99);
+        // entering the opening 1 cm inside its rim, aimed outwards: the inner wall,
+        // between the two faces, its normal in the plate's plane facing the axis
+        let o = [-0.5, 0.0, 0.0];
+        let d = normalize(sub([0.09, 0.0, 2.0], o));
+        let h = slab.hits(o, d);
+        assert_eq!(h[0].cutout, Some(0), "{h:?}");
+        let wall = h
+            .iter()
+            .find(|h| h.cutout.is_none())
+            .expect("an inner wall");
+        let p = add(o, scale(d, wall.t));
+        assert!(p[2] > 2.0 && p[2] < 2.04, "{p:?}");
+        assert!((p[0].hypot(p[1]) - 0.1).abs() < 1e-6, "{p:?}");
+        assert!(
+            wall.normal[0] < -0.99 && wall.normal[2].abs() < 1e-9,
+            "{:?}",
+            wall.normal
+        );
+        // the zero-thickness plate lets the same ray through
+        let plate = Placed {
+            shape: Shape::Plate {
+                half: [0.5, 0.5],
+                cutouts: vec![Cutout::Circle {
+                    c: [0.0, 0.0],
+                    r: 0.1,
+                }],
+            },
+            frame: slab.frame,
+        };
+        assert!(plate.hits(o, d).iter().all(|h| h.cutout.is_some()));
+        // entering beside the outline, aimed inwards: the side face at x = 0.5
+        let o = [1.0, 0.0, 0.0];
+        let d = normalize(sub([0.502, 0.0, 2.0], o));
+        let h = slab.hits(o, d);
+        assert_eq!(h.len(), 1, "{h:?}");
+        let p = add(o, scale(d, h[0].t));
+        assert!(
+            (p[0] - 0.5).abs() < 1e-6 && p[2] > 2.0 && p[2] < 2.04,
+            "{p:?}"
+        );
+        assert_eq!(h[0].normal, [1.0, 0.0, 0.0]);
+        // beside it and aimed away: nothing
+        assert!(slab.hits([0.0; 3], normalize([0.51, 0.0, 2.0])).is_empty());
+    }
+
+    #[test]
+    fn cutout_normals_point_out_of_the_cutout() {
+        let shapes = one_of_each_cutout();
+        for s in shapes {
+            // walk out from the centre in 16 directions to the outline
+            for k in 0..16 {
+                let a = k as f64 * std::f64::consts::PI / 8.0;
+                let dir = [a.cos(), a.sin()];
+                let (mut lo, mut hi) = (0.0, 2.0);
+                for _ in 0..60 {
+                    let m = 0.5 * (lo + hi);
+                    if s.contains([1.0 + m * dir[0], 1.0 + m * dir[1]]) {
+                        lo = m;
+                    } else {
+                        hi = m;
+                    }
+                }
+                let q = [1.0 + hi * dir[0], 1.0 + hi * dir[1]];
+                let n = s.outward(q);
+                assert!((n[0].hypot(n[1]) - 1.0).abs() < 1e-9);
+                // a step along the normal leaves the cutout, a step against it enters
+                let e = 1e-4;
+                assert!(!s.contains([q[0] + e * n[0], q[1] + e * n[1]]), "{s:?} {k}");
+                assert!(s.contains([q[0] - e * n[0], q[1] - e * n[1]]), "{s:?} {k}");
+            }
         }
     }
 

@@ -445,6 +445,12 @@ pub struct Variant {
     pub objects: ObjectSet,
     /// The kind of scene.
     pub scenes: SceneFamily,
+    /// The largest thickness of the plates with designed openings (plates,
+    /// cabinets, chair backs), metres; each gets a thickness uniform in 25-100 %
+    /// of it, drawn from its own stream (the scene is otherwise unchanged), the
+    /// solid lying behind the face the camera sees ([`thicken`]). 0: plates of
+    /// zero thickness (the benchmark's scenes).
+    pub thickness: f64,
 }
 
 impl Default for Variant {
@@ -456,6 +462,7 @@ impl Default for Variant {
             dropouts: Dropouts::Harmonic,
             objects: ObjectSet::All,
             scenes: SceneFamily::Benchmark,
+            thickness: 0.0,
         }
     }
 }
@@ -482,12 +489,46 @@ pub fn random_scene_with(seed: u64, width: u32, height: u32, v: &Variant) -> Sce
         SceneFamily::Mixed => Rng::new(seed ^ 0xFA41_1717).next_f64() < 0.5,
         SceneFamily::Planes => return super::sampling::planes_scene(seed, width, height),
     };
-    if furniture {
-        return super::furniture::furniture_scene(seed, width, height, v);
+    let mut scene = if furniture {
+        super::furniture::furniture_scene(seed, width, height, v)
+    } else {
+        let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
+        let sensor = random_sensor(&mut rng, width, height, v);
+        benchmark_objects(&mut rng, seed, sensor, v)
+    };
+    if v.thickness > 0.0 {
+        thicken(&mut scene, v.thickness);
     }
-    let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
-    let sensor = random_sensor(&mut rng, width, height, v);
-    benchmark_objects(&mut rng, seed, sensor, v)
+    scene
+}
+
+/// Gives every plate with designed openings a thickness uniform in 25-100 % of
+/// `max` (metres), drawn from a stream of its own seeded by the scene's seed: the
+/// plate becomes a [`Shape::Slab`] whose face towards the camera (at the origin)
+/// is the old plate, the solid behind it, so its openings get inner walls. Walls,
+/// floors and shells keep zero thickness; the material patches stay where they are.
+pub fn thicken(scene: &mut Scene, max: f64) {
+    let mut rng = Rng::new(scene.seed.wrapping_mul(0xA24B_AED4_963E_E407) ^ 0x7111C);
+    for o in &mut scene.objects {
+        let Shape::Plate { half, cutouts } = &o.placed.shape else {
+            continue;
+        };
+        if cutouts.is_empty() {
+            continue;
+        }
+        let t = max * range(&mut rng, 0.25, 1.0);
+        let camera_side = o.placed.frame.to_local([0.0; 3])[2];
+        let z = if camera_side >= 0.0 {
+            [-t, 0.0]
+        } else {
+            [0.0, t]
+        };
+        o.placed.shape = Shape::Slab {
+            half: *half,
+            cutouts: cutouts.clone(),
+            z,
+        };
+    }
 }
 
 /// The sensor of a generated scene (projector side and baseline, range,
