@@ -330,3 +330,40 @@ fn small_hole_under_sparse_scan_lines_is_kept_and_characterized() {
     let found = detect(InputKind::PlyPoints, &points);
     assert!(found.detection.holes.is_empty());
 }
+
+#[test]
+fn las_first_returns_reads_only_each_pulses_first_return() {
+    // autzen_trim.laz: 110,000 returns, of which 99,257 have return number 1
+    // (9,021 second, 1,623 third, 99 fourth: counted with laspy).
+    let dir = tempdir();
+    let points = |flags: &[&str]| {
+        let report = dir.path().join("report.json");
+        let mut args = vec!["detect", "--no-timings"];
+        args.extend_from_slice(flags);
+        let input = common::data("autzen_trim.laz");
+        args.extend_from_slice(&[input.as_str(), "--report", s(&report)]);
+        run_ok(&args);
+        let r: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+        (
+            r["views"][0]["points"].as_u64().unwrap(),
+            r["params"]["read"]["returns"].clone(),
+        )
+    };
+    assert_eq!(points(&[]), (110_000, serde_json::Value::Null));
+    assert_eq!(points(&["--returns", "all"]).0, 110_000);
+    assert_eq!(points(&["--returns", "first"]), (99_257, "first".into()));
+    let bad = common::run(&[
+        "detect",
+        "--returns",
+        "second",
+        &common::data("autzen_trim.laz"),
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    let err = common::stderr(&bad);
+    assert!(
+        err.contains("--returns takes all or first, got 'second'")
+            && err.trim().lines().count() == 1,
+        "{err}"
+    );
+}

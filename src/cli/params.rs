@@ -13,7 +13,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use lacuna::config::Config;
 use lacuna::holes::Outer;
-use lacuna::io::{DepthKind, SplitBy};
+use lacuna::io::{DepthKind, Returns, SplitBy};
 use lacuna::{characterize, classify, detect, evidence, fill, io};
 
 use super::{
@@ -110,6 +110,15 @@ stage_args! {
             "none" => SplitBy::None,
             "source" => SplitBy::Source,
             other => bail!("--split-by takes none or source, got '{other}'"),
+        },
+
+        /// LAS/LAZ: read every return (`all`) or only each pulse's first (`first`:
+        /// the surface seen, without returns from inside vegetation) [default: all].
+        #[arg(long, value_name = "all|first")]
+        returns: Option<String> => |p, v| p.returns = match v.as_str() {
+            "all" => Returns::All,
+            "first" => Returns::First,
+            other => bail!("--returns takes all or first, got '{other}'"),
         },
 
         /// Sensor position X,Y,Z for point inputs [default: the origin; assumed far

@@ -18,7 +18,7 @@ use std::io::Cursor;
 
 use ::las::{PointDataBuilder, Reader};
 
-use super::{ReadError, ReadParams, SplitBy, one_line};
+use super::{ReadError, ReadParams, Returns, SplitBy, one_line};
 use crate::view::{InputKind, RangeView, ViewBuilder};
 
 /// Upper bound of the bytes of one batch of decoded point records.
@@ -76,7 +76,11 @@ pub(super) fn read(
         }
         read += n;
         let xyz = batch.x().zip(batch.y()).zip(batch.z());
-        for (((x, y), z), source) in xyz.zip(batch.point_source_id()) {
+        let points = xyz.zip(batch.point_source_id()).zip(batch.return_number());
+        for ((((x, y), z), source), number) in points {
+            if params.returns == Returns::First && number > 1 {
+                continue;
+            }
             let key = match params.split_by {
                 SplitBy::None => 0,
                 SplitBy::Source => source,

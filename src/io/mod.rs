@@ -67,6 +67,25 @@ pub enum DepthKind {
     Radial,
 }
 
+/// Which LAS/LAZ returns are read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Returns {
+    /// Every return (default).
+    #[default]
+    All,
+    /// Only each pulse's first return (return number 1; 0, which some writers
+    /// use for a pulse's only return, counts as first): the surface the pulses
+    /// met first, without the returns from inside vegetation below it.
+    First,
+}
+
+impl Returns {
+    fn is_all(&self) -> bool {
+        *self == Returns::All
+    }
+}
+
 /// How LAS/LAZ points are split into views.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -101,6 +120,9 @@ pub struct ReadParams {
     pub cy: Option<f64>,
     /// LAS/LAZ view split (default one view per file).
     pub split_by: SplitBy,
+    /// LAS/LAZ returns read (default all). Left out of reports when `all`.
+    #[serde(skip_serializing_if = "Returns::is_all")]
+    pub returns: Returns,
     /// Sensor position for point inputs (default: the origin).
     pub viewpoint: Option<P3>,
     /// Depth images: metres = value / `depth_scale` (default: the sensor
@@ -136,6 +158,7 @@ impl Default for ReadParams {
             cx: None,
             cy: None,
             split_by: SplitBy::None,
+            returns: Returns::All,
             viewpoint: None,
             depth_scale: None,
             sensor: None,
