@@ -94,9 +94,10 @@ fn all_regions(o: &ViewOutcome) -> Vec<Region> {
         .collect()
 }
 
-/// The same interpolation on every hole (openings and unclassified too).
+/// The same interpolation on every hole (openings and unclassified too), with
+/// the view's shadow geometry like the selective fill.
 fn every_hole(o: &ViewOutcome, measured: &[f64]) -> Vec<(u32, f64)> {
-    fill::fill(measured, W, H, &all_regions(o)).values
+    fill::fill_shadowed(measured, W, H, &all_regions(o), fill::shadow_scale(o)).values
 }
 
 /// lacuna's fill with the true classes: each hole is filled when most of the
@@ -104,15 +105,16 @@ fn every_hole(o: &ViewOutcome, measured: &[f64]) -> Vec<(u32, f64)> {
 /// classifier's mistakes).
 fn true_classes(o: &ViewOutcome, measured: &[f64], labels: &Labels) -> Vec<(u32, f64)> {
     let mut regions = all_regions(o);
+    let scale = fill::shadow_scale(o);
     for region in regions.iter_mut() {
-        let alone = fill::fill(measured, W, H, std::slice::from_ref(region)).values;
+        let alone = fill::fill_shadowed(measured, W, H, std::slice::from_ref(region), scale).values;
         let artifact = alone
             .iter()
             .filter(|(i, _)| labels.kind[*i as usize] == Kind::Artifact)
             .count();
         region.repair = 2 * artifact > alone.len();
     }
-    fill::fill(measured, W, H, &regions).values
+    fill::fill_shadowed(measured, W, H, &regions, scale).values
 }
 
 /// Nearest (`far = false`) or farthest neighbour fill, layer by layer.

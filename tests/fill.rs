@@ -794,3 +794,110 @@ fn fill_mesh_closes_artifact_holes_watertight_and_leaves_openings_open() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--fill-mesh"), "{}", stderr(&o));
 }
+
+#[test]
+fn an_exr_emitter_attribute_gives_the_fill_its_shadow_geometry() {
+    // The scene's 10-pixel shadow band (columns 90-99) beside the box at 1.5 m
+    // on the wall at 3 m, stored as EXR in metres: without an emitter the whole
+    // band takes the wall. With the file's emitter 3 cm to the side (along x, or
+    // along y: the width is |(fx bx, fy by)|), a cast shadow is 200 x 0.03 x
+    // (1/1.5 - 1/2.94) = 1.96 px wide (+ 2 px slack), so the band's pixels more
+    // than 3.96 steps from the wall's rim at column 89 (columns 93-99) are the
+    // box's own side and take the box's plane (rows far from the band's ends).
+    let dir = tempdir();
+    let (raw, truth) = scene();
+    let metres: Vec<f32> = raw.iter().map(|&r| f32::from(r) / 1000.0).collect();
+    let mut args = SCENE_K.to_vec();
+    args.extend(["--profile", "paper", "--threshold", "-1"]);
+    let exr_of = |emitter: Option<[f64; 3]>| {
+        lacuna::synth::encode_exr_with_emitter(160, 120, &metres, emitter).unwrap()
+    };
+    let depths = |bytes: &[u8]| -> Vec<f64> {
+        let view =
+            lacuna::io::read_views_from_bytes("out.exr", bytes.to_vec(), &Default::default())
+                .unwrap()
+                .remove(0);
+        let src = view.depth.unwrap();
+        (0..raw.len()).map(|i| src.image.samples.get(i)).collect()
+    };
+    let mut fills = Vec::new();
+    for (name, emitter) in [
+        ("none", None),
+        ("x", Some([0.03, 0.0, 0.0])),
+        ("y", Some([0.0, -0.03, 0.0])),
+    ] {
+        let input = write(dir.path(), &format!("{name}.exr"), exr_of(emitter));
+        let out = dir.path().join(format!("{name}.out.exr"));
+        let (bytes, report) = fill(s(&input), &out, &args);
+        let recorded = &report["views"][0]["depth_image"]["emitter"];
+        match emitter {
+            None => assert!(recorded.is_null(), "{report}"),
+            Some(e) => {
+                let got: Vec<f64> = serde_json::from_value(recorded.clone()).unwrap();
+                for (g, e) in got.iter().zip(e) {
+                    assert!((g - e).abs() < 1e-6, "{got:?} vs {e}");
+                }
+                // The repaired EXR keeps the attribute.
+                let again = run_ok(&["detect", "--no-timings", s(&out), "--report", "-"]);
+                let again: Value = serde_json::from_slice(&again.stdout).unwrap();
+                assert_eq!(&again["views"][0]["depth_image"]["emitter"], recorded);
+            }
+        }
+        fills.push(depths(&bytes));
+    }
+    let band = |v: usize| (90..100).map(move |u| v * 160 + u);
+    // Rows 40-79: more than 4 steps from the wall above and below the band too.
+    for v in 40..80 {
+        for i in band(v) {
+            let u = i % 160;
+            let wall = truth[i];
+            assert!(
+                (fills[0][i] - wall).abs() < 0.003,
+                "no emitter, column {u}: {}",
+                fills[0][i]
+            );
+            for f in &fills[1..] {
+                let want = if u >= 93 { 1.5 } else { wall };
+                assert!(
+                    (f[i] - want).abs() < 0.003,
+                    "emitter, column {u}: {} vs {want}",
+                    f[i]
+                );
+            }
+        }
+    }
+    // Every pixel the sensor measured keeps its value.
+    for f in &fills {
+        for (i, &r) in raw.iter().enumerate() {
+            if r != 0 {
+                assert_eq!(f[i], f64::from(metres[i]), "pixel {i}");
+            }
+        }
+    }
+}
+
+#[test]
+fn synth_scenes_record_their_projector_in_the_exr() {
+    // Every generated scene's measured EXR carries its projector (where it has
+    // one), so `--fill` on it knows the shadow geometry without a preset.
+    let mut with = 0;
+    for seed in 0..6 {
+        let scene = lacuna::synth::scene::random_scene(seed, 64, 48);
+        let files = lacuna::synth::scene_files(&scene, "s").unwrap();
+        let view = lacuna::io::read_views_from_bytes("s.exr", files.exr, &Default::default())
+            .unwrap()
+            .remove(0);
+        let got = view.depth.unwrap().emitter();
+        match scene.sensor.projector {
+            Some(p) => {
+                with += 1;
+                let got = got.expect("an emitter");
+                for (g, p) in got.iter().zip(p) {
+                    assert!((g - p).abs() < 1e-6, "seed {seed}: {got:?} vs {p}");
+                }
+            }
+            None => assert_eq!(got, None, "seed {seed}"),
+        }
+    }
+    assert!(with > 0);
+}

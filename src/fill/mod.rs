@@ -143,22 +143,28 @@ pub fn fill_view(o: &ViewOutcome, params: &Params) -> Option<DepthFill> {
         continuity: None,
         repair: params.fill_small,
     }));
-    // The sensor's shadow geometry, when its preset knows the baseline.
-    let shadow_scale = match (&o.view.depth, o.view.intrinsics) {
-        (Some(src), Some(k)) => src
-            .decoding
-            .sensor
-            .and_then(|s| s.baseline())
-            .map(|b| (k.fx * b[0]).abs()),
-        _ => None,
-    };
     Some(fill_shadowed(
         &depth,
         grid.width,
         grid.height,
         &regions,
-        shadow_scale,
+        shadow_scale(o),
     ))
+}
+
+/// The view's shadow geometry for [`fill_shadowed`]: focal length x emitter
+/// baseline (pixels x metres, `|(fx bx, fy by)|`), when the view's depth image
+/// knows its emitter ([`crate::io::depth::DepthSource::emitter`]: the file's
+/// `emitter` attribute, as `lacuna synth` writes it, or the `--sensor`
+/// preset's baseline); `None` otherwise.
+pub fn shadow_scale(o: &ViewOutcome) -> Option<f64> {
+    match (&o.view.depth, o.view.intrinsics) {
+        (Some(src), Some(k)) => src
+            .emitter()
+            .map(|b| (k.fx * b[0]).hypot(k.fy * b[1]))
+            .filter(|s| *s > 0.0),
+        _ => None,
+    }
 }
 
 /// Fills the regions to `repair` of the `width x height` raster `depth`
@@ -445,6 +451,30 @@ fn layer_split(ring: &[RingPixel]) -> Option<f64> {
     (near - far > LAYER_GAP * far).then(|| (q[at - 1] + q[at]) / 2.0)
 }
 
+/// Whether the rim's near layer (inverse depth at or above `split`) stands in
+/// front of the far layer's surface: the plane fitted to the far layer's ring,
+/// extended under the near rim, lies behind it there by more than
+/// [`LAYER_GAP`] on average. A rim that only spans a depth gradient (a long crack
+/// across a slanted floor: its near end and far end split apart) fails: the far
+/// end's plane runs on to the near end.
+fn steps_in_front(ring: &[RingPixel], w: usize, split: f64) -> bool {
+    let far: Vec<(f64, f64, f64)> = ring
+        .iter()
+        .filter(|p| p.q < split)
+        .map(|p| ((p.index % w) as f64, (p.index / w) as f64, p.q))
+        .collect();
+    let Some(plane) = surface(&far, false) else {
+        return false;
+    };
+    let (mut gap, mut n) = (0.0, 0usize);
+    for p in ring.iter().filter(|p| p.rim && p.q >= split) {
+        let behind = plane((p.index % w) as f64, (p.index / w) as f64);
+        gap += (p.q - behind) / behind.abs().max(f64::MIN_POSITIVE);
+        n += 1;
+    }
+    n > 0 && gap / n as f64 > LAYER_GAP
+}
+
 /// Least-squares surface in inverse depth through the samples `(u, v, q)`: a
 /// plane `q = c0 + c1 du + c2 dv`, or with `quadric` also `c3 du^2 + c4 du dv +
 /// c5 dv^2` (`du`, `dv` centred and scaled by the samples' extent), with a
@@ -504,7 +534,9 @@ fn fill_region(
     shadow_scale: Option<f64>,
 ) -> (Mode, Vec<(u32, f64)>) {
     let ring = ring(depth, w, h, pixels);
-    let split = layer_split(&ring).filter(|_| continuity.is_none_or(|c| c < CONTINUITY));
+    let split = layer_split(&ring)
+        .filter(|_| continuity.is_none_or(|c| c < CONTINUITY))
+        .filter(|&t| steps_in_front(&ring, w, t));
     let mode = if split.is_some() {
         Mode::FarSide
     } else {

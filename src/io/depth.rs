@@ -261,7 +261,31 @@ pub enum Layout {
         /// attribute kept).
         #[serde(skip)]
         file: std::sync::Arc<[u8]>,
+        /// The emitter's position relative to the camera (camera coordinates,
+        /// metres) as the file records it in the `emitter` attribute (a `v3f`
+        /// of the depth's part or of the file; `lacuna synth` writes its
+        /// projector there), if it does.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        emitter: Option<[f64; 3]>,
     },
+}
+
+/// The EXR attribute holding the emitter's position relative to the camera
+/// (`v3f`, camera coordinates, metres): the depth's part's own, else the file's.
+pub const EMITTER_ATTRIBUTE: &str = "emitter";
+
+impl DepthSource {
+    /// The emitter's position relative to the camera (camera coordinates,
+    /// metres): the one the file records (an EXR `emitter` attribute), else the
+    /// `--sensor` preset's ([`Sensor::baseline`]); `None` when neither knows.
+    pub fn emitter(&self) -> Option<[f64; 3]> {
+        match &self.layout {
+            Layout::Exr {
+                emitter: Some(e), ..
+            } => Some(*e),
+            _ => self.decoding.sensor.and_then(Sensor::baseline),
+        }
+    }
 }
 
 /// A depth image as read: raw samples, layout, and the decoding in force.

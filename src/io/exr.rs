@@ -77,6 +77,7 @@ pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<Rang
         SampleType::F32 => "float",
         SampleType::U32 => "uint",
     };
+    let emitter = emitter(header);
     let depth = decode(reader, choice, w, h)
         .map_err(|e| err(format!("bad pixel data: {}", one_line(e))))?;
     let image = DepthImage {
@@ -89,6 +90,7 @@ pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<Rang
         channel,
         stored,
         file: std::sync::Arc::from(bytes),
+        emitter,
     };
     depth::to_view(name, InputKind::Exr, image, layout, params)
 }
@@ -119,6 +121,25 @@ fn check_sizes(headers: &[Header], file_len: u64) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The finite `v3f` attribute [`depth::EMITTER_ATTRIBUTE`] of `h` (its own,
+/// else the file's), if any.
+fn emitter(h: &Header) -> Option<[f64; 3]> {
+    use ::exr::meta::attribute::{AttributeValue, Text};
+    let name = Text::from(depth::EMITTER_ATTRIBUTE);
+    let value = h
+        .own_attributes
+        .other
+        .get(&name)
+        .or_else(|| h.shared_attributes.other.get(&name))?;
+    match value {
+        AttributeValue::FloatVec3((x, y, z)) => {
+            let e = [f64::from(*x), f64::from(*y), f64::from(*z)];
+            e.iter().all(|c| c.is_finite()).then_some(e)
+        }
+        _ => None,
+    }
 }
 
 fn part_name(h: &Header) -> Option<String> {

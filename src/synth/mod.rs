@@ -123,12 +123,34 @@ pub fn scene_name(seed: u64) -> String {
 
 /// Encodes planar depths as a one-channel (`Z`, f32) EXR.
 pub fn encode_exr(width: u32, height: u32, depth: &[f32]) -> Result<Vec<u8>, String> {
+    encode_exr_with_emitter(width, height, depth, None)
+}
+
+/// [`encode_exr`], with the projector's position (camera coordinates, metres)
+/// in the layer's `emitter` attribute (`v3f`) when there is one, so that readers
+/// know the shadow geometry ([`crate::io::depth::DepthSource::emitter`]).
+pub fn encode_exr_with_emitter(
+    width: u32,
+    height: u32,
+    depth: &[f32],
+    emitter: Option<[f64; 3]>,
+) -> Result<Vec<u8>, String> {
+    use ::exr::meta::attribute::AttributeValue;
     use ::exr::prelude::*;
     let ch = AnyChannel::new("Z", FlatSamples::F32(depth.to_vec()));
-    let image = Image::from_channels(
+    let mut attributes = LayerAttributes::default();
+    if let Some([x, y, z]) = emitter {
+        attributes.other.insert(
+            Text::from(crate::io::depth::EMITTER_ATTRIBUTE),
+            AttributeValue::FloatVec3((x as f32, y as f32, z as f32)),
+        );
+    }
+    let image = Image::from_layer(Layer::new(
         (width as usize, height as usize),
+        attributes,
+        Encoding::default(),
         AnyChannels::sort(SmallVec::from_vec(vec![ch])),
-    );
+    ));
     let mut out = Cursor::new(Vec::new());
     image
         .write()
@@ -175,11 +197,15 @@ pub fn encode_scene(
             truth.labels.regions.len()
         )));
     }
-    let exr = encode_exr(render.width, render.height, &render.depth).map_err(|message| {
-        SynthError::Exr {
-            name: name.to_string(),
-            message,
-        }
+    let exr = encode_exr_with_emitter(
+        render.width,
+        render.height,
+        &render.depth,
+        scene.sensor.projector,
+    )
+    .map_err(|message| SynthError::Exr {
+        name: name.to_string(),
+        message,
     })?;
     let true_exr = encode_exr(
         render.width,
