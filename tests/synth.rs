@@ -254,7 +254,9 @@ fn default_variant_reproduces_the_benchmark_scenes_and_variants_change_them() {
     );
 }
 
-const PINNED_SCENE_3: u64 = 0xe717_8e28_fbe9_8f47;
+// Session 5: the measured EXR's header gained the `emitter` attribute (the
+// projector); its samples, the PLY and the labels are those of 0xe717_8e28_fbe9_8f47.
+const PINNED_SCENE_3: u64 = 0xd007_ea0e_90d1_7086;
 
 #[test]
 fn furniture_scenes_have_slat_openings_thin_legs_people_shadows_and_glossy_dropouts() {
