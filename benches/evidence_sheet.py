@@ -106,4 +106,5 @@ def main():
     write_png(out, (sheet // 16 * 16 + 8).astype(np.uint8))
 
 
-main()
+if __name__ == "__main__":
+    main()
