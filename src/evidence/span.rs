@@ -42,6 +42,9 @@ pub struct Span {
     /// ([`STEP_MARGIN_SHARE`]) of the rim's depth step when the rim is stepped
     /// (0 otherwise).
     pub step_margin: f64,
+    /// A stepped rim's far depth (its 90th percentile): free space must reach
+    /// behind it too (NaN when the rim is not stepped).
+    pub far_floor: f64,
 }
 
 impl Span {
@@ -53,9 +56,15 @@ impl Span {
             .filter(|d| d.is_finite())
     }
 
-    /// The farthest candidate depth at pixel `k` (NaN when none is finite).
+    /// The depth behind which free space counts at pixel `k`: the farthest
+    /// candidate, and at least [`Span::far_floor`] (NaN when no candidate is finite).
     pub fn farthest(&self, k: usize) -> f64 {
-        self.candidates(k).fold(f64::NAN, f64::max)
+        let far = self.candidates(k).fold(f64::NAN, f64::max);
+        if far.is_finite() {
+            far.max(self.far_floor)
+        } else {
+            far
+        }
     }
 }
 
@@ -179,14 +188,16 @@ pub fn span(map: &DepthMap, pixels: Vec<usize>, margin: &dyn Fn(f64) -> f64) -> 
         .collect();
     let values = membrane(&pixels, &slot, &pinned, map.width, &neighbours, &map.camera);
     let layers = run_layers(map, &pixels, &slot);
+    let q = |f: f64| depths[((depths.len() - 1) as f64 * f).round() as usize];
     let step_margin = if stepped {
-        let q = |f: f64| depths[((depths.len() - 1) as f64 * f).round() as usize];
         STEP_MARGIN_SHARE * (q(0.9) - q(0.1)).max(0.0)
     } else {
         0.0
     };
+    let far_floor = if stepped { q(0.9) } else { f64::NAN };
     Some(Span {
         step_margin,
+        far_floor,
         depth: values.iter().map(|&s| map.camera.span_depth(s)).collect(),
         pixels,
         stepped,
@@ -547,6 +558,7 @@ mod tests {
             stepped: step_margin > 0.0,
             layers: vec![layers; n],
             step_margin,
+            far_floor: f64::NAN,
         }
     }
 
@@ -608,5 +620,18 @@ mod tests {
             "{}",
             sp.step_margin
         );
+        assert_eq!(sp.far_floor, 2.0);
+    }
+
+    #[test]
+    fn behind_a_stepped_rim_free_space_must_pass_its_far_side() {
+        // The membrane at 1 m here, but the rim's far side reaches 1.5 m
+        // elsewhere: a neighbour that sees 1.3 m away saw no free space (what
+        // a shadow's contour encloses of the far surface), one at 1.8 m did.
+        let mut s = hand_span(1.0, [f64::NAN; 2], 0.0);
+        s.stepped = true;
+        s.far_floor = 1.5;
+        assert!(votes_of(&s, 1.3).free.iter().all(|&b| !b));
+        assert!(votes_of(&s, 1.8).free.iter().all(|&b| b));
     }
 }

@@ -9,7 +9,8 @@
 //!   behind it: free space at `X` (**seen through**); `X` is the farthest of
 //!   the spanning surface's candidates at the pixel (the membrane and the rim's
 //!   own layers, [`Span::layers`]), so a shadow whose rim is a near layer (legs)
-//!   beside a far one (the floor) is seen through only behind the far layer;
+//!   beside a far one (the floor) is seen through only behind the far layer,
+//!   and behind a stepped rim only past its far side ([`Span::far_floor`]);
 //! * `|D - d| <= tol`: the neighbour measured surface at `X`, on any candidate
 //!   (**surface seen**);
 //! * otherwise (no reading, something in front of `X`, outside the image): no
