@@ -40,7 +40,7 @@ def row(name, key):
     # the size rule's direction: the better one on the training labels
     tr = json.load(open(f'{o}/train-model.json'))['formats'][0]
     big = (tr['size_larger'] or {}).get('balanced_accuracy', -1) >= (tr['size_smaller'] or {}).get('balanced_accuracy', -1)
-    size = m['size_larger'] if big else m['size_smaller']
+    size = (m['size_larger'] if big else m['size_smaller']) or {'auc': None, 'balanced_accuracy': None}
     tsize = None
     if t:
         tsize = t['size_larger'] if big else t['size_smaller']
@@ -52,5 +52,5 @@ print('| source | artifacts | openings | model AUC | model bal. acc. (shipped th
 print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
 row('7-Scenes train 150-174', 'train')
 row('7-Scenes test 175-199 (held out)', 'test')
-row('bunny (10 scans)', 'bunny')
+row('bunny (10 scans; one class only: not scorable)', 'bunny')
 PY
