@@ -7,17 +7,83 @@
 //! k-d trees of the reference path (`--mesher delaunay`); both give the same
 //! features.
 //!
+//! Times are the benchmark thread's CPU time (`lacuna::cpu_time`), not wall
+//! time: the build machine is shared, and CPU time is what other work on it
+//! does not inflate much. Each benchmark's throughput is its contour points, so
+//! criterion also prints points per second (the inverse of the cost per point).
+//!
 //! `cargo bench --bench characterize -- --warm-up-time 1 --measurement-time 5`
 
 use std::f64::consts::TAU;
 use std::hint::black_box;
 
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use lacuna::characterize::{Params, Surface, characterize};
 use lacuna::config::Config;
+use lacuna::cpu_time::ThreadTime;
 use lacuna::mesh::Mesher;
 use lacuna::stages::{DetectedView, characterize_stage, detect_stage};
 use lacuna::view::{InputKind, Intrinsics, ViewBuilder};
+
+/// Criterion's measurement: the calling thread's CPU time, in nanoseconds.
+struct CpuTime;
+
+impl Measurement for CpuTime {
+    type Intermediate = ThreadTime;
+    type Value = f64;
+    fn start(&self) -> ThreadTime {
+        ThreadTime::now()
+    }
+    fn end(&self, start: ThreadTime) -> f64 {
+        start.elapsed() * 1e9
+    }
+    fn add(&self, a: &f64, b: &f64) -> f64 {
+        a + b
+    }
+    fn zero(&self) -> f64 {
+        0.0
+    }
+    fn to_f64(&self, value: &f64) -> f64 {
+        *value
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &CpuFormatter
+    }
+}
+
+/// Nanoseconds of CPU, scaled like wall durations; throughputs in points per
+/// CPU second.
+struct CpuFormatter;
+
+impl ValueFormatter for CpuFormatter {
+    fn scale_values(&self, typical: f64, values: &mut [f64]) -> &'static str {
+        let (factor, unit) = match typical {
+            t if t < 1e3 => (1.0, "ns (CPU)"),
+            t if t < 1e6 => (1e-3, "us (CPU)"),
+            t if t < 1e9 => (1e-6, "ms (CPU)"),
+            _ => (1e-9, "s (CPU)"),
+        };
+        values.iter_mut().for_each(|v| *v *= factor);
+        unit
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        throughput: &Throughput,
+        values: &mut [f64],
+    ) -> &'static str {
+        let count = match *throughput {
+            Throughput::Elements(n) | Throughput::ElementsAndBytes { elements: n, .. } => n,
+            Throughput::Bytes(n) | Throughput::BytesDecimal(n) | Throughput::Bits(n) => n,
+        } as f64;
+        values.iter_mut().for_each(|v| *v = count * 1e9 / *v);
+        "points/s (CPU)"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
 
 /// A hole of `n` contour points and the surface around it.
 struct Scene {
@@ -60,7 +126,7 @@ fn scene(n: usize) -> Scene {
     }
 }
 
-fn bench(c: &mut Criterion) {
+fn bench(c: &mut Criterion<CpuTime>) {
     let params = Params::default();
     let mut group = c.benchmark_group("characterize");
     for n in [100usize, 1_000, 10_000] {
@@ -68,6 +134,7 @@ fn bench(c: &mut Criterion) {
         if n >= 10_000 {
             group.sample_size(10);
         }
+        group.throughput(Throughput::Elements(n as u64));
         group.bench_with_input(BenchmarkId::from_parameter(n), &s, |b, s| {
             b.iter(|| {
                 characterize(
@@ -118,7 +185,7 @@ fn organized_hole(n: usize, mesher: Mesher) -> DetectedView {
     d
 }
 
-fn bench_stage(c: &mut Criterion) {
+fn bench_stage(c: &mut Criterion<CpuTime>) {
     let mut group = c.benchmark_group("characterize_organized");
     for n in [100usize, 1_000, 10_000] {
         for (name, mesher) in [("pixels", Mesher::Grid), ("kd_tree", Mesher::Delaunay)] {
@@ -129,6 +196,7 @@ fn bench_stage(c: &mut Criterion) {
             if n >= 10_000 {
                 group.sample_size(10);
             }
+            group.throughput(Throughput::Elements(points as u64));
             group.bench_with_input(
                 BenchmarkId::new(name, format!("{n} ({points} points)")),
                 &d,
@@ -139,5 +207,9 @@ fn bench_stage(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, bench_stage);
+criterion_group! {
+    name = benches;
+    config = Criterion::default().with_measurement(CpuTime);
+    targets = bench, bench_stage
+}
 criterion_main!(benches);

@@ -323,13 +323,13 @@ impl Running {
 /// as lists of surface indices, all sizes (the caller drops the small ones).
 ///
 /// `neighbours[j]` lists the growth neighbourhood of context point `j` as positions
-/// into `points`, nearest first: its PCA neighbours within the growth radius
+/// into `points`, ascending: its PCA neighbours within the growth radius
 /// ([`analyze_context`] reuses the k-nearest query it made for the PCA instead of a
 /// second radius query; with the default growth radius, 2 surface spacings, about
 /// 12 points, the 16 PCA neighbours hold the whole radius neighbourhood).
 pub fn grow_regions(
     points: &[usize],
-    neighbours: &[Vec<u32>],
+    neighbours: &[&[u32]],
     curvature: &[f64],
     beta: f64,
 ) -> Vec<Vec<usize>> {
@@ -346,7 +346,7 @@ pub fn grow_regions(
         queue.clear();
         queue.push_back(seed);
         while let Some(cur) = queue.pop_front() {
-            for &j in &neighbours[cur] {
+            for &j in neighbours[cur] {
                 let j = j as usize;
                 if assigned[j] {
                     continue;
@@ -483,20 +483,24 @@ pub fn analyze_context(
     let growth_radius = params.growth_radius_factor * base;
     let growth_radius_sq = growth_radius * growth_radius;
     // Growth neighbourhoods: PCA neighbours within the growth radius that are
-    // context points, as positions into `points` (ascending surface index).
-    let neighbours: Vec<Vec<u32>> = start
-        .windows(2)
-        .map(|r| {
-            let mut v: Vec<u32> = knn[r[0]..r[1]]
+    // context points, as positions into `points` (ascending surface index), all
+    // in one flat list: those of point j are `flat[bounds[j]..bounds[j + 1]]`.
+    let mut flat: Vec<u32> = Vec::with_capacity(knn.len());
+    let mut bounds = Vec::with_capacity(points.len() + 1);
+    bounds.push(0);
+    for r in start.windows(2) {
+        let first = flat.len();
+        flat.extend(
+            knn[r[0]..r[1]]
                 .iter()
                 .filter(|n| n.distance_sq <= growth_radius_sq)
-                .filter_map(|n| members.rank(n.index).map(|j| j as u32))
-                .collect();
-            v.sort_unstable();
-            v
-        })
-        .collect();
+                .filter_map(|n| members.rank(n.index).map(|j| j as u32)),
+        );
+        flat[first..].sort_unstable();
+        bounds.push(flat.len());
+    }
     drop(knn);
+    let neighbours: Vec<&[u32]> = bounds.windows(2).map(|r| &flat[r[0]..r[1]]).collect();
     let groups = grow_regions(&points, &neighbours, &curvature, params.beta);
     let curvature_of = |i: usize| members.rank(i).map_or(0.0, |j| curvature[j]);
     let clusters: Vec<Cluster> = groups

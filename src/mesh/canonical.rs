@@ -21,7 +21,9 @@
 //! * [`sort_canonical`] numbers the triangles in one canonical order (rotated so
 //!   that the smallest point index comes first, sorted by their first two
 //!   points), so that everything downstream, down to the order of the holes in the
-//!   report, is the same.
+//!   report, is the same. The grid path gets the same numbering from
+//!   [`sort_canonical_grid`], which sorts only the irregular region's triangles
+//!   and merges them with the full cells', already in order.
 
 use super::{NONE, TriMesh};
 
@@ -143,19 +145,30 @@ fn relink(mesh: &mut TriMesh, n: u32, old: u32, new: u32) {
     }
 }
 
+/// Rotates triangle `t` so that its smallest point index comes first
+/// (orientation and adjacency kept).
+fn rotate_min_first(mesh: &mut TriMesh, t: usize) {
+    let tri = mesh.triangles[t];
+    let r = (0..3).min_by_key(|&i| tri[i]).unwrap_or(0);
+    if r != 0 {
+        mesh.triangles[t] = [tri[r], tri[(r + 1) % 3], tri[(r + 2) % 3]];
+        let nb = mesh.neighbors[t];
+        mesh.neighbors[t] = [nb[r], nb[(r + 1) % 3], nb[(r + 2) % 3]];
+    }
+}
+
+/// The canonical sort key of a rotated triangle: first point, then second.
+fn key(tri: &[u32; 3]) -> u64 {
+    (u64::from(tri[0]) << 32) | u64::from(tri[1])
+}
+
 /// Renumbers the triangles canonically: each rotated so that its smallest point
 /// index comes first (orientation kept), then sorted by first and second point.
 /// A directed edge belongs to at most one triangle, so the order is total.
 pub fn sort_canonical(mesh: &mut TriMesh) {
     let n = mesh.triangles.len();
     for t in 0..n {
-        let tri = mesh.triangles[t];
-        let r = (0..3).min_by_key(|&i| tri[i]).unwrap_or(0);
-        if r != 0 {
-            mesh.triangles[t] = [tri[r], tri[(r + 1) % 3], tri[(r + 2) % 3]];
-            let nb = mesh.neighbors[t];
-            mesh.neighbors[t] = [nb[r], nb[(r + 1) % 3], nb[(r + 2) % 3]];
-        }
+        rotate_min_first(mesh, t);
     }
     // Counting sort by the first point, then the few triangles of each point by
     // their second.
@@ -180,6 +193,78 @@ pub fn sort_canonical(mesh: &mut TriMesh) {
             bucket.sort_unstable_by_key(|&t| mesh.triangles[t as usize][1]);
         }
     }
+    renumber(mesh, &order);
+}
+
+/// [`sort_canonical`] for the grid fast path's triangulation, the same
+/// numbering without its global sort: triangles `..full_end` are the full
+/// cells' pairs `(p00, p10, p01)`, `(p10, p11, p01)` in cell order, which on a
+/// grid whose point indices grow row by row are already rotated and, taken
+/// every other one, already in canonical order. So only the triangles of the
+/// irregular region (`full_end..`, a few percent) are sorted, and the three
+/// runs merged. The merged keys must come out strictly increasing (then the
+/// order is the canonical one, whatever the runs were); if they do not, or a
+/// full cell's triangle is not rotated (points numbered otherwise), this falls
+/// back to [`sort_canonical`].
+pub fn sort_canonical_grid(mesh: &mut TriMesh, full_end: usize) {
+    let n = mesh.triangles.len();
+    let full_end = full_end.min(n) & !1;
+    let rotated = mesh.triangles[..full_end]
+        .iter()
+        .all(|t| t[0] < t[1] && t[0] < t[2]);
+    if !rotated {
+        sort_canonical(mesh);
+        return;
+    }
+    for t in full_end..n {
+        rotate_min_first(mesh, t);
+    }
+    let tris = &mesh.triangles;
+    let mut irregular: Vec<u32> = (full_end as u32..n as u32).collect();
+    irregular.sort_unstable_by_key(|&t| key(&tris[t as usize]));
+    // Three-way merge of the full cells' first triangles (even), their second
+    // triangles (odd) and the sorted irregular ones; an exhausted run's key is
+    // u64::MAX, which no triangle has (its two first points differ).
+    let key_at = |t: usize, end: usize| if t < end { key(&tris[t]) } else { u64::MAX };
+    let (mut a, mut b, mut r) = (0usize, 1usize, 0usize);
+    let (mut ka, mut kb) = (key_at(a, full_end), key_at(b, full_end));
+    let irregular_key = |r: usize| {
+        irregular
+            .get(r)
+            .map_or(u64::MAX, |&t| key(&tris[t as usize]))
+    };
+    let mut kr = irregular_key(r);
+    let mut order = Vec::with_capacity(n);
+    let mut last = 0u64;
+    let mut increasing = true;
+    for _ in 0..n {
+        let k = if ka < kb && ka < kr {
+            order.push(a as u32);
+            a += 2;
+            std::mem::replace(&mut ka, key_at(a, full_end))
+        } else if kb < kr {
+            order.push(b as u32);
+            b += 2;
+            std::mem::replace(&mut kb, key_at(b, full_end))
+        } else {
+            order.push(irregular[r]);
+            r += 1;
+            std::mem::replace(&mut kr, irregular_key(r))
+        };
+        increasing &= k > last;
+        last = k;
+    }
+    if !increasing {
+        sort_canonical(mesh);
+        return;
+    }
+    renumber(mesh, &order);
+}
+
+/// Puts the triangles in the order `order` (old indices, new order), with the
+/// adjacency renumbered.
+fn renumber(mesh: &mut TriMesh, order: &[u32]) {
+    let n = order.len();
     let mut new_index = vec![0u32; n];
     for (new, &old) in order.iter().enumerate() {
         new_index[old as usize] = new as u32;

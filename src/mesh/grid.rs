@@ -41,6 +41,23 @@ pub struct GridTriangles {
     pub irregular_start: u32,
 }
 
+impl GridTriangles {
+    /// The triangles as a pixel-projection mesh over `positions` (the view's
+    /// projected points), before tie-breaking.
+    pub(crate) fn into_mesh(self, positions: Vec<[f64; 2]>) -> super::TriMesh {
+        super::TriMesh {
+            projection: crate::view::Projection::Pixel,
+            positions,
+            triangles: self.triangles,
+            neighbors: self.neighbors,
+            duplicates: 0,
+            unprojectable: 0,
+            from_mesh: false,
+            nonmanifold_edges: 0,
+        }
+    }
+}
+
 /// A spade vertex: pixel position and point index.
 #[derive(Debug, Clone, Copy)]
 struct Pixel {
@@ -258,6 +275,75 @@ mod tests {
             }
         }
         b.finish().unwrap()
+    }
+
+    /// The grid's triangles after tie-breaking, as a mesh.
+    fn tied_mesh(grid: &crate::view::Grid) -> (crate::mesh::TriMesh, usize) {
+        let found = grid_triangles(grid).unwrap();
+        let mut mesh = crate::mesh::TriMesh {
+            projection: crate::view::Projection::Pixel,
+            positions: grid
+                .pixels
+                .iter()
+                .map(|&[u, v]| [u as f64, v as f64])
+                .collect(),
+            triangles: found.triangles,
+            neighbors: found.neighbors,
+            duplicates: 0,
+            unprojectable: 0,
+            from_mesh: false,
+            nonmanifold_edges: 0,
+        };
+        let n = mesh.triangles.len() as u32;
+        assert!(crate::mesh::canonical::break_ties(
+            &mut mesh,
+            found.irregular_start..n
+        ));
+        (mesh, found.irregular_start as usize)
+    }
+
+    /// Swaps triangles 0, 1 with 2, 3 (adjacency renumbered).
+    fn swap_first_pairs(mesh: &mut crate::mesh::TriMesh) {
+        let to = |t: u32| match t {
+            0 | 1 => t + 2,
+            2 | 3 => t - 2,
+            _ => t,
+        };
+        mesh.triangles.swap(0, 2);
+        mesh.triangles.swap(1, 3);
+        mesh.neighbors.swap(0, 2);
+        mesh.neighbors.swap(1, 3);
+        for nb in &mut mesh.neighbors {
+            *nb = nb.map(|t| if t == crate::mesh::NONE { t } else { to(t) });
+        }
+    }
+
+    #[test]
+    fn the_grid_numbering_equals_the_global_sort() {
+        use crate::mesh::canonical::{sort_canonical, sort_canonical_grid};
+        for seed in 1..40 {
+            let view = random_grid(seed, 37, 23, 5);
+            let mut grid = view.grid.clone().unwrap();
+            // Row by row (the readers' order); with the first two full cells'
+            // pairs swapped (rotated, but out of order: the merge notices and
+            // falls back to the sort); numbered backwards (not rotated: the
+            // same).
+            for variant in 0..3 {
+                if variant == 2 {
+                    grid.pixels.reverse();
+                }
+                let (mut merged, full_end) = tied_mesh(&grid);
+                if variant == 1 && full_end >= 4 {
+                    swap_first_pairs(&mut merged);
+                }
+                let mut sorted = merged.clone();
+                sort_canonical(&mut sorted);
+                sort_canonical_grid(&mut merged, full_end);
+                merged.sanity_check().unwrap();
+                assert_eq!(merged.triangles, sorted.triangles, "seed {seed} {variant}");
+                assert_eq!(merged.neighbors, sorted.neighbors, "seed {seed} {variant}");
+            }
+        }
     }
 
     #[test]

@@ -267,21 +267,13 @@ fn grid_mesh(view: &RangeView, positions: Vec<[f64; 2]>) -> Result<GridOutcome, 
     let Some(found) = grid::grid_triangles(grid).filter(|f| !f.triangles.is_empty()) else {
         return Ok(GridOutcome::Unsuitable(positions));
     };
-    let mut mesh = TriMesh {
-        projection: Projection::Pixel,
-        positions,
-        triangles: found.triangles,
-        neighbors: found.neighbors,
-        duplicates: 0,
-        unprojectable: 0,
-        from_mesh: false,
-        nonmanifold_edges: 0,
-    };
-    let irregular = found.irregular_start..mesh.triangles.len() as u32;
+    let full_end = found.irregular_start;
+    let mut mesh = found.into_mesh(positions);
+    let irregular = full_end..mesh.triangles.len() as u32;
     if !canonical::break_ties(&mut mesh, irregular) {
         return Ok(GridOutcome::Unsuitable(mesh.positions));
     }
-    canonical::sort_canonical(&mut mesh);
+    canonical::sort_canonical_grid(&mut mesh, full_end as usize);
     Ok(GridOutcome::Mesh(mesh))
 }
 
