@@ -389,6 +389,24 @@ fn thick_plates_give_openings_inner_walls_and_change_nothing_else() {
         }
         wall_pixels += walls(&s);
         thin_wall_pixels += walls(&base);
+        // an opening's own inner wall is not what lies behind it
+        let f = scene_files(&s, "t").unwrap();
+        let r = lacuna::synth::sensor::render(&s);
+        for reg in holes(&f.truth.labels.regions) {
+            if reg.label != "opening" {
+                continue;
+            }
+            let seen_through = (0..r.pixels.len())
+                .filter(|&i| f.truth.image[i] == reg.id)
+                .filter(|&i| {
+                    let p = &r.pixels[i];
+                    p.point.is_some() && p.hit.map(|h| h.0) != p.portal.map(|q| q.0)
+                })
+                .count();
+            if seen_through == 0 {
+                assert_eq!(reg.behind.as_deref(), Some("nothing"), "{reg:?}");
+            }
+        }
     }
     assert!(slabs >= 8, "{slabs}");
     assert_eq!(thin_wall_pixels, 0);

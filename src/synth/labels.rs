@@ -57,7 +57,8 @@ pub struct Region {
     /// `mesh`); artifacts: null.
     pub shape: Option<String>,
     /// Openings: `surface` when most pixels see a surface through it, `nothing`
-    /// when most have no return.
+    /// when most have no return (pixels on the opening's own inner wall, in a
+    /// plate with a thickness, count for neither).
     pub behind: Option<String>,
     /// Pixels per cause (artifacts; openings: their pixels without data).
     pub causes: BTreeMap<String, usize>,
@@ -271,7 +272,8 @@ pub fn label(scene: &Scene, render: &Render, name: &str) -> Truth {
         let mut hit_objects: BTreeMap<usize, usize> = BTreeMap::new();
         let (mut su, mut sv) = (0.0, 0.0);
         let mut bbox = [u32::MAX, u32::MAX, 0, 0];
-        let mut valid = 0usize;
+        // measured pixels: seen through an opening, or its own inner wall (thick plates)
+        let (mut valid, mut wall) = (0usize, 0usize);
         for &p in &comp {
             image[p] = id;
             let (u, v) = ((p % w) as u32, (p / w) as u32);
@@ -289,6 +291,7 @@ pub fn label(scene: &Scene, render: &Render, name: &str) -> Truth {
                     *cause_count.entry(c).or_default() += 1;
                     *causes.entry(c.name().to_string()).or_default() += 1;
                 }
+                None if obj_of.is_some() && s.hit.map(|(o, _)| o) == obj_of => wall += 1,
                 None => valid += 1,
             }
             if let Some((o, _)) = s.hit {
@@ -309,7 +312,11 @@ pub fn label(scene: &Scene, render: &Render, name: &str) -> Truth {
                     }
                     _ => ("mesh_opening", Some("mesh")),
                 };
-                let behind = if valid * 2 >= n { "surface" } else { "nothing" };
+                let behind = if valid * 2 >= (n - wall).max(1) {
+                    "surface"
+                } else {
+                    "nothing"
+                };
                 (
                     cause.to_string(),
                     name_of(o),
