@@ -217,10 +217,12 @@ fn line_fit(samples: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
 
 /// Whether `p` lies inside the closed polygon `poly` (even-odd rule).
 fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
-    let n = poly.len();
+    let (Some(&first), Some(&last)) = (poly.first(), poly.last()) else {
+        return false;
+    };
+    let edges = poly.windows(2).map(|e| (e[0], e[1]));
     let mut c = false;
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
+    for (a, b) in edges.chain(std::iter::once((last, first))) {
         if (a[1] > p[1]) != (b[1] > p[1]) {
             let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
             if p[0] < x {
@@ -279,15 +281,17 @@ fn line_crossings(
         let (tb, zb) = s[i + 1];
         let gap = tb - ta - 1.0;
         let mid = (ta + tb) / 2.0;
-        if !inside(poly, [origin[0] + mid * dir[0], origin[1] + mid * dir[1]]) {
-            continue;
-        }
         let near = za.min(zb);
         let h = footprint(near);
         if gap < 0.5 && (za - zb).abs() <= TOLERANCE_FACTOR * h {
             continue; // neighbours on one surface: no gap here
         }
         if gap > MAX_GAP {
+            continue;
+        }
+        // Last, as the costliest test (the whole polygon): most successive
+        // samples are neighbours on one surface.
+        if !inside(poly, [origin[0] + mid * dir[0], origin[1] + mid * dir[1]]) {
             continue;
         }
         // Side samples: up to SIDE_SAMPLES contiguous ones before a, after b.
@@ -513,6 +517,49 @@ pub fn incidence(contour: &[P3], viewpoint: P3) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn inside_follows_the_even_odd_rule_edge_by_edge() {
+        // The plain edge loop, with the closing edge by index: the same edges
+        // in the same order, so the same parity bit for bit.
+        let reference = |poly: &[[f64; 2]], p: [f64; 2]| {
+            let n = poly.len();
+            let mut c = false;
+            for i in 0..n {
+                let (a, b) = (poly[i], poly[(i + 1) % n]);
+                if (a[1] > p[1]) != (b[1] > p[1])
+                    && p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
+                {
+                    c = !c;
+                }
+            }
+            c
+        };
+        let mut rng = crate::synth::fixtures::Rng::new(14);
+        let (mut ins, mut outs) = (0, 0);
+        for n in [0usize, 1, 2, 3, 7, 40] {
+            // A ragged star (concave) around (5, 5), on and off the lattice.
+            let poly: Vec<[f64; 2]> = (0..n)
+                .map(|i| {
+                    let t = i as f64 / n as f64 * std::f64::consts::TAU;
+                    let r = 1.0 + 3.0 * rng.next_f64();
+                    [(5.0 + r * t.cos()).round(), 5.0 + r * t.sin()]
+                })
+                .collect();
+            for _ in 0..500 {
+                let p = [10.0 * rng.next_f64(), (10.0 * rng.next_f64()).round()];
+                let got = inside(&poly, p);
+                assert_eq!(got, reference(&poly, p), "{n} {p:?}");
+                if got { ins += 1 } else { outs += 1 }
+            }
+        }
+        assert!(ins > 100 && outs > 100, "{ins} inside, {outs} outside");
+        // A unit square: a point inside, one outside, one left of it.
+        let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        assert!(inside(&square, [0.5, 0.5]));
+        assert!(!inside(&square, [1.5, 0.5]));
+        assert!(!inside(&square, [-0.5, 0.5]));
+    }
 
     /// A raster of `depth(u, v)` (NaN: missing), pinhole with focal `f`.
     fn raster(w: u32, h: u32, f: f64, depth: impl Fn(u32, u32) -> f64) -> Raster {
