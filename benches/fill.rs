@@ -16,6 +16,8 @@
 //!
 //! * `lacuna fill, true classes`: the selective fill with each hole's class
 //!   taken from the labels (what the fill does without the classifier's errors).
+//! * `lacuna selective, no see-through guard`: the selective fill with
+//!   `Region::guard` off.
 //!
 //! Measures, over the non-border regions of the labels: MAE and RMSE (mm) of the
 //! filled pixels inside artifact regions, the MAE on the pixels lacuna's
@@ -24,7 +26,8 @@
 //! the share of opening pixels (without a measurement) wrongly filled, and the
 //! CPU milliseconds per frame of the fill alone (and of `detect`, for scale).
 //!
-//! `cargo bench --bench fill` (`FILL_SCENES=N`, default 12; seeds 9000...).
+//! `cargo bench --bench fill` (`FILL_SCENES=N`, default 12; seeds 9000...,
+//! or from `FILL_SEED0` on: the validation seeds 5000... for choices).
 
 use lacuna::config::Config;
 use lacuna::cpu_time::ThreadTime;
@@ -90,6 +93,7 @@ fn all_regions(o: &ViewOutcome) -> Vec<Region> {
                 .collect(),
             continuity: h.features.get("continuity"),
             repair: true,
+            guard: true,
         })
         .collect()
 }
@@ -115,6 +119,18 @@ fn true_classes(o: &ViewOutcome, measured: &[f64], labels: &Labels) -> Vec<(u32,
         region.repair = 2 * artifact > alone.len();
     }
     fill::fill_shadowed(measured, W, H, &regions, scale).values
+}
+
+/// The selective fill (artifact holes) without the see-through guard
+/// (`Region::guard` false): what the guard withholds is the difference to the
+/// selective row.
+fn without_guard(o: &ViewOutcome, measured: &[f64]) -> Vec<(u32, f64)> {
+    let mut regions = all_regions(o);
+    for (region, hole) in regions.iter_mut().zip(&o.holes) {
+        region.repair = hole.classification.class == Class::Artifact;
+        region.guard = false;
+    }
+    fill::fill_shadowed(measured, W, H, &regions, fill::shadow_scale(o)).values
 }
 
 /// Nearest (`far = false`) or farthest neighbour fill, layer by layer.
@@ -387,10 +403,15 @@ fn synth_bench() {
         .map(std::path::PathBuf::from);
     let mut names = METHODS.to_vec();
     names.push("lacuna fill, true classes");
+    names.push("lacuna selective, no see-through guard");
     let mut scores = vec![Score::default(); names.len()];
+    let seed0: u64 = std::env::var("FILL_SEED0")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(9000);
     let mut detect_ms = Vec::new();
     let config = Config::default();
-    for seed in 9000..9000 + n {
+    for seed in seed0..seed0 + n {
         let name = scene_name(seed);
         let scene = random_scene(seed, W, H);
         let files = scene_files(&scene, &name).expect("renders");
@@ -425,7 +446,7 @@ fn synth_bench() {
             let out = f();
             (out, t.elapsed() * 1000.0)
         };
-        let runs: [(Vec<f64>, f64); 6] = [
+        let runs: [(Vec<f64>, f64); 7] = [
             timed(&|| {
                 let f = fill::fill_view(&o, &config.fill).expect("organized");
                 with_values(&measured, &f.values)
@@ -435,6 +456,7 @@ fn synth_bench() {
             timed(&|| neighbour_fill(&measured, true)),
             timed(&|| ip_basic(&measured)),
             timed(&|| with_values(&measured, &true_classes(&o, &measured, &labels))),
+            timed(&|| with_values(&measured, &without_guard(&o, &measured))),
         ];
         for (s, (filled, ms)) in scores.iter_mut().zip(&runs) {
             s.add(filled, &measured, &truth, &labels, &runs[0].0, *ms);
@@ -453,8 +475,8 @@ fn synth_bench() {
         }
     }
     println!(
-        "{n} scenes {W}x{H} (lacuna synth seeds 9000-{}), detect median {:.1} ms CPU per frame",
-        9000 + n - 1,
+        "{n} scenes {W}x{H} (lacuna synth seeds {seed0}-{}), detect median {:.1} ms CPU per frame",
+        seed0 + n - 1,
         median(&detect_ms)
     );
     println!();

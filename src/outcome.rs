@@ -235,6 +235,10 @@ pub enum FillMode {
     Membrane,
     /// From the far layer of the rim: a shadow beside a depth step.
     FarSide,
+    /// Not filled: the rim along the outer contour is one layer and the
+    /// surface measured inside (islands) lies farther behind it, a see-through
+    /// gap (an opening, whatever its class).
+    SeeThrough,
 }
 
 /// What `--fill` did to one region.

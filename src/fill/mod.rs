@@ -49,9 +49,10 @@ pub const LAYER_GAP: f64 = 0.05;
 /// `continuity` cue is below this (or not measured).
 pub const CONTINUITY: f64 = 0.5;
 
-/// The relaxation stops when no inverse depth moves by more than this (1/m;
-/// 1e-7 is 0.4 micrometre at 2 m).
-pub const TOLERANCE: f64 = 1e-7;
+/// The relaxation stops when no inverse depth moves by more than this in a
+/// sweep (1/m; 1e-6 is 4 micrometres at 2 m, 250 times finer than the
+/// millimetre of a 16-bit depth image there).
+pub const TOLERANCE: f64 = 1e-6;
 
 /// Fill parameters. `Default` gives the shipped values.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -80,6 +81,10 @@ pub struct Region {
     pub continuity: Option<f64>,
     /// Whether to fill it (false: its pixels are only kept from the others).
     pub repair: bool,
+    /// Whether a see-through gap is withheld (`see_through`) rather than
+    /// filled: [`fill_view`] always; false only to measure what the guard
+    /// withholds.
+    pub guard: bool,
 }
 
 /// The fill of one view.
@@ -135,6 +140,7 @@ pub fn fill_view(o: &ViewOutcome, params: &Params) -> Option<DepthFill> {
             loops: loops_of(&h.hole),
             continuity: h.features.get("continuity"),
             repair: h.classification.class == Class::Artifact,
+            guard: true,
         })
         .collect();
     regions.extend(o.detection.small_regions.iter().map(|l| Region {
@@ -142,6 +148,7 @@ pub fn fill_view(o: &ViewOutcome, params: &Params) -> Option<DepthFill> {
         loops: vec![to_loop(l)],
         continuity: None,
         repair: params.fill_small,
+        guard: true,
     }));
     Some(fill_shadowed(
         &depth,
@@ -186,7 +193,7 @@ pub fn shadow_scale(o: &ViewOutcome) -> Option<f64> {
 ///     }
 /// }
 /// let square = vec![[14.0, 9.0], [25.0, 9.0], [25.0, 20.0], [14.0, 20.0]];
-/// let r = Region { hole: Some(0), loops: vec![square], continuity: Some(1.0), repair: true };
+/// let r = Region { hole: Some(0), loops: vec![square], continuity: Some(1.0), repair: true, guard: true };
 /// let f = fill(&depth, w, h, &[r]);
 /// assert_eq!(f.regions[0].mode, Mode::Membrane);
 /// assert_eq!(f.values.len(), 100);
@@ -265,7 +272,7 @@ pub fn fill_shadowed(
             front = next;
         }
         pixels.sort_unstable();
-        let (mode, values) = fill_region(depth, w, h, &pixels, region.continuity, shadow_scale);
+        let (mode, values) = fill_region(depth, w, h, &pixels, region, shadow_scale);
         out.regions.push(RegionFill {
             hole: region.hole,
             mode,
@@ -475,6 +482,29 @@ fn steps_in_front(ring: &[RingPixel], w: usize, split: f64) -> bool {
     n > 0 && gap / n as f64 > LAYER_GAP
 }
 
+/// Whether a region with islands is a see-through gap: the rim along its
+/// outer contour lies on one depth layer (no Otsu split of it separated by
+/// [`LAYER_GAP`]) and the rim around its islands, the surface measured inside
+/// it, lies farther behind that by more than [`LAYER_GAP`]: background seen
+/// through an opening of the near surface. Its invalid pixels are the
+/// background the sensor missed through the gap (out of range, or in the
+/// rim's own shadow), not a surface to close, whatever the region's class. A
+/// shadow's outer rim is on two layers, a dropout's islands are on its own
+/// surface: neither is caught.
+fn sees_through(ring: &[RingPixel], outer: &[Vec<[f64; 2]>], w: usize, h: usize) -> bool {
+    let within = inside_pixels(outer, w, h, false);
+    let (island, around): (Vec<RingPixel>, Vec<RingPixel>) = ring
+        .iter()
+        .filter(|p| p.rim)
+        .partition(|p| within.binary_search(&p.index).is_ok());
+    if island.len() < 4 || around.len() < 4 || layer_split(&around).is_some() {
+        return false;
+    }
+    let mean = |v: &[RingPixel]| v.iter().map(|p| p.q).sum::<f64>() / v.len() as f64;
+    let (near, far) = (mean(&around), mean(&island));
+    near - far > LAYER_GAP * far
+}
+
 /// Least-squares surface in inverse depth through the samples `(u, v, q)`: a
 /// plane `q = c0 + c1 du + c2 dv`, or with `quadric` also `c3 du^2 + c4 du dv +
 /// c5 dv^2` (`du`, `dv` centred and scaled by the samples' extent), with a
@@ -530,10 +560,14 @@ fn fill_region(
     w: usize,
     h: usize,
     pixels: &[usize],
-    continuity: Option<f64>,
+    region: &Region,
     shadow_scale: Option<f64>,
 ) -> (Mode, Vec<(u32, f64)>) {
+    let continuity = region.continuity;
     let ring = ring(depth, w, h, pixels);
+    if region.guard && region.loops.len() > 1 && sees_through(&ring, &region.loops[..1], w, h) {
+        return (Mode::SeeThrough, Vec::new());
+    }
     let split = layer_split(&ring)
         .filter(|_| continuity.is_none_or(|c| c < CONTINUITY))
         .filter(|&t| steps_in_front(&ring, w, t));
@@ -670,7 +704,8 @@ pub const SHADOW_SLACK: f64 = 2.0;
 
 /// The harmonic function on `pixels` (4-neighbour Laplacian) taking the values
 /// `fixed` at the neighbouring pixels listed there, free (Neumann) toward every
-/// other neighbour; by successive over-relaxation from 0 until no value moves
+/// other neighbour; by successive over-relaxation (red-black) from a warm start (each
+/// pixel the boundary value nearest to it, breadth first) until no value moves
 /// by more than [`TOLERANCE`] (at most a few sweeps per pixel of the region's
 /// extent). Pixels with no path to a fixed value stay 0.
 fn membrane(
@@ -702,6 +737,7 @@ fn membrane(
     // neighbours' slots (u32::MAX: none).
     let mut fixed_sum = vec![0.0; n];
     let mut count = vec![0u32; n];
+    let mut pinned = vec![0u32; n];
     let mut links = vec![[u32::MAX; 4]; n];
     let (mut u0, mut u1, mut v0, mut v1) = (usize::MAX, 0, usize::MAX, 0);
     for (k, &i) in pixels.iter().enumerate() {
@@ -716,6 +752,7 @@ fn membrane(
             } else if let Some(&r) = fixed.get(&j) {
                 fixed_sum[k] += r;
                 count[k] += 1;
+                pinned[k] += 1;
             }
         }
     }
@@ -723,15 +760,41 @@ fn membrane(
     if n == 0 || fixed.is_empty() {
         return x;
     }
+    // Warm start: every pixel takes the mean boundary value next to the
+    // pinned pixel that reaches it first (breadth first through the region), so
+    // the sweeps only smooth what is left.
+    let mut reached = vec![false; n];
+    let mut queue = std::collections::VecDeque::new();
+    for k in 0..n {
+        if pinned[k] > 0 {
+            x[k] = fixed_sum[k] / f64::from(pinned[k]);
+            reached[k] = true;
+            queue.push_back(k);
+        }
+    }
+    while let Some(k) = queue.pop_front() {
+        for &l in &links[k] {
+            if l != u32::MAX && !reached[l as usize] {
+                reached[l as usize] = true;
+                x[l as usize] = x[k];
+                queue.push_back(l as usize);
+            }
+        }
+    }
     let extent = (u1 - u0).min(v1 - v0) as f64 * 2.0 + 2.0;
     let omega = 2.0 / (1.0 + (std::f64::consts::PI / extent).sin());
     let max_sweeps = (20.0 * extent) as usize + 100;
+    // Red-black order (the pixels with u + v even, then the odd ones): a
+    // pixel's 4-neighbours all have the other colour, so the updates of one
+    // colour do not wait on each other; the same convergence as row order.
+    let colour = |k: usize| (pixels[k] % w + pixels[k] / w) % 2;
+    let order: Vec<usize> = (0..n)
+        .filter(|&k| count[k] > 0 && colour(k) == 0)
+        .chain((0..n).filter(|&k| count[k] > 0 && colour(k) == 1))
+        .collect();
     for _ in 0..max_sweeps {
         let mut moved = 0.0f64;
-        for k in 0..n {
-            if count[k] == 0 {
-                continue;
-            }
+        for &k in &order {
             let mut s = fixed_sum[k];
             for &l in &links[k] {
                 if l != u32::MAX {
@@ -803,6 +866,7 @@ mod tests {
             loops: vec![square(32.0, 9.0, 40.0, 30.0)],
             continuity: Some(0.0),
             repair: true,
+            guard: true,
         };
         let f = fill(&depth, w as u32, h as u32, std::slice::from_ref(&r));
         assert_eq!(f.regions[0].mode, Mode::FarSide);
@@ -846,6 +910,7 @@ mod tests {
             loops: vec![square(24.0, -1.0, 40.0, 40.0)],
             continuity: Some(0.0),
             repair: true,
+            guard: true,
         };
         let split = fill_shadowed(
             &depth,
@@ -904,6 +969,7 @@ mod tests {
             loops: vec![circle],
             continuity: None,
             repair: true,
+            guard: true,
         };
         let out = fill(&depth, w as u32, h as u32, &[r]);
         assert_eq!(out.regions[0].mode, Mode::Membrane);
@@ -912,6 +978,43 @@ mod tests {
             // a membrane alone would miss the 3.2 mm sagitta; the quadric has it
             assert!((z - truth[&i]).abs() < 5e-4, "{i}: {z} vs {}", truth[&i]);
         }
+    }
+
+    #[test]
+    fn a_gap_that_shows_the_background_is_not_filled() {
+        // A plate at 1.5 m with a square gap (columns/rows 10-29); through its
+        // centre (14-25) the wall at 3 m is measured, the band between is not.
+        let (w, h) = (40usize, 40usize);
+        let build = |island_z: f64| {
+            let mut depth = vec![1.5; w * h];
+            for v in 10..30 {
+                for u in 10..30 {
+                    let centre = (14..26).contains(&u) && (14..26).contains(&v);
+                    depth[v * w + u] = if centre { island_z } else { f64::NAN };
+                }
+            }
+            depth
+        };
+        let region = Region {
+            hole: Some(0),
+            loops: vec![square(9.0, 9.0, 30.0, 30.0), square(14.0, 14.0, 25.0, 25.0)],
+            continuity: None,
+            repair: true,
+            guard: true,
+        };
+        let gap = fill(
+            &build(3.0),
+            w as u32,
+            h as u32,
+            std::slice::from_ref(&region),
+        );
+        assert_eq!(gap.regions[0].mode, Mode::SeeThrough);
+        assert!(gap.values.is_empty());
+        // The same ring around a patch of the plate itself: a dropout, filled.
+        let ring = fill(&build(1.5), w as u32, h as u32, &[region]);
+        assert_eq!(ring.regions[0].mode, Mode::Membrane);
+        assert_eq!(ring.values.len(), 20 * 20 - 12 * 12);
+        assert!(ring.values.iter().all(|&(_, z)| (z - 1.5).abs() < 1e-9));
     }
 
     #[test]
@@ -928,6 +1031,7 @@ mod tests {
             loops: vec![square(4.0, 4.0, 10.0, 10.0)],
             continuity: None,
             repair: true,
+            guard: true,
         };
         let f = fill(&depth, w as u32, h as u32, &[r.clone(), r]);
         assert_eq!(f.regions[0].filled, 25);
