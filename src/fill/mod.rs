@@ -50,9 +50,8 @@ pub const LAYER_GAP: f64 = 0.05;
 pub const CONTINUITY: f64 = 0.5;
 
 /// The relaxation stops when no inverse depth moves by more than this in a
-/// sweep (1/m; 1e-6 is 4 micrometres at 2 m, 250 times finer than the
-/// millimetre of a 16-bit depth image there).
-pub const TOLERANCE: f64 = 1e-6;
+/// sweep (1/m; 1e-7 is 0.4 micrometre at 2 m).
+pub const TOLERANCE: f64 = 1e-7;
 
 /// Fill parameters. `Default` gives the shipped values.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
