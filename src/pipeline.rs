@@ -354,8 +354,8 @@ impl Job {
         out
     }
 
-    /// Probes every existing folder the run writes into (a temporary file
-    /// created and removed at once), so that a read-only or otherwise
+    /// Probes every existing folder the run writes into (a registered
+    /// temporary file created and removed at once), so that a read-only or otherwise
     /// unwritable output folder stops the run before the first input is read.
     /// Devices and FIFOs (`/dev/null`) are written in place and not probed;
     /// a missing folder (or a file where the folder should be) is named.
@@ -387,18 +387,11 @@ impl Job {
             }
         }
         for folder in folders {
-            let probe = folder.join(format!(".lacuna-probe-{}.tmp", std::process::id()));
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&probe)
-            {
-                Ok(file) => {
-                    drop(file);
-                    let _ = std::fs::remove_file(&probe);
-                }
-                // Another run of this process id left it: the folder is writable.
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            // A registered temporary file like any output's (named, removed by
+            // the SIGINT/SIGTERM handler, swept after a `kill -9`), so that an
+            // interrupted run never leaves the probe behind.
+            match io::atomic::TempFile::beside(&folder.join("probe")) {
+                Ok(probe) => drop(probe),
                 Err(source) => {
                     return Err(io::atomic::WriteError {
                         path: folder.display().to_string(),
