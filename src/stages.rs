@@ -209,7 +209,8 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
     // computed on the contour resampled to the fewest points they need.
     let need = config.characterize.min_points();
     let resampled = (contour.len() < need && contour.len() < config.detect.holes.min_contour)
-        .then(|| characterize::curve::resample_closed(&contour, need));
+        .then(|| characterize::cues::resample_closed(&contour, need))
+        .filter(|r| !r.is_empty());
     let mut features = characterize::characterize(
         resampled.as_deref().unwrap_or(&contour),
         surface,
