@@ -283,6 +283,11 @@ pub struct ViewOutcome {
     pub fill: Option<FillOutcome>,
     /// What `--fill-mesh` adds to the annotated PLY (`None`: not asked for).
     pub mesh_fill: Option<MeshFill>,
+    /// The emitter's position relative to the camera (camera coordinates,
+    /// metres) that the acquisition cues used and the fill uses: `--baseline`,
+    /// else the file's `emitter` attribute, else the `--sensor` preset's
+    /// (`io::depth::emitter`); `None` when none knows.
+    pub emitter: Option<[f64; 3]>,
 }
 
 /// What `--fill-mesh` adds to one view.

@@ -43,6 +43,10 @@ pub struct DetectedView {
     pub timings: ViewTimings,
     /// Cross-view evidence per hole (empty: none computed), [`evidence_stage`].
     pub evidence: Vec<Option<Evidence>>,
+    /// The emitter's position relative to the camera, for the acquisition cues
+    /// and the fill ([`crate::io::depth::emitter`]: `--baseline`, else the
+    /// file's attribute, else the `--sensor` preset's).
+    pub emitter: Option<[f64; 3]>,
 }
 
 /// Stage 2: triangulate and detect; index the kept surface for stage 3. With
@@ -132,8 +136,14 @@ pub fn detect_stage(
         Raster::from_view(&view)
     };
     let index_seconds = t0.elapsed() + helper_seconds;
+    let emitter = crate::io::depth::emitter(
+        config.characterize.baseline,
+        view.depth.as_deref(),
+        config.read.sensor,
+    );
     Ok(DetectedView {
         raster,
+        emitter,
         mesh: MeshStats {
             projection: mesh.projection,
             triangles: mesh.triangles.len(),
@@ -228,7 +238,7 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
         (c.angular_perimeter, c.angular_area, c.depth_spread) = (None, None, None);
     }
     features.cues = Box::new(c);
-    features.acquisition = acquisition_cues(d, hole, &contour, config);
+    features.acquisition = acquisition_cues(d, hole, &contour);
     let classification = classify::classify(&features, &config.classify);
     CharacterizedHole {
         features,
@@ -237,14 +247,9 @@ pub fn characterize_stage(d: &DetectedView, index: usize, config: &Config) -> Ch
     }
 }
 
-/// The acquisition cues of `hole` of an organized view (its 3D contour given):
-/// the emitter is `characterize.baseline`, else the `--sensor` preset's.
-fn acquisition_cues(
-    d: &DetectedView,
-    hole: &Hole,
-    contour: &[P3],
-    config: &Config,
-) -> AcquisitionCues {
+/// The acquisition cues of `hole` of an organized view (its 3D contour given),
+/// with the view's emitter ([`DetectedView::emitter`]).
+fn acquisition_cues(d: &DetectedView, hole: &Hole, contour: &[P3]) -> AcquisitionCues {
     let (Some(raster), Some(grid)) = (&d.raster, &d.view.grid) else {
         return AcquisitionCues::default();
     };
@@ -254,13 +259,9 @@ fn acquisition_cues(
             .map_or([f64::NAN; 2], |p| [f64::from(p[0]), f64::from(p[1])])
     };
     let contour_px: Vec<[f64; 2]> = hole.contour.iter().map(pixel).collect();
-    let baseline = config
-        .characterize
-        .baseline
-        .or_else(|| config.read.sensor.and_then(|s| s.baseline()));
     // The emitter's geometry is a pinhole camera's; range grids get the
     // direction-free cues.
-    let baseline = baseline.filter(|_| raster.focal.is_some());
+    let baseline = d.emitter.filter(|_| raster.focal.is_some());
     acquisition::compute(raster, &contour_px, contour, d.view.viewpoint, baseline)
 }
 
@@ -320,6 +321,7 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         mesh: s.mesh,
         timings: s.timings,
         evidence: s.evidence.clone(),
+        emitter: s.emitter,
     });
     let mut detection = d.detection;
     let holes_in = std::mem::take(&mut detection.holes);
@@ -363,6 +365,7 @@ pub fn assemble(d: Arc<DetectedView>, results: Vec<CharacterizedHole>) -> ViewOu
         timings,
         fill: None,
         mesh_fill: None,
+        emitter: d.emitter,
     }
 }
 

@@ -799,8 +799,8 @@ fn fill_mesh_closes_artifact_holes_watertight_and_leaves_openings_open() {
 fn an_exr_emitter_attribute_gives_the_fill_its_shadow_geometry() {
     // The scene's 10-pixel shadow band (columns 90-99) beside the box at 1.5 m
     // on the wall at 3 m, stored as EXR in metres: without an emitter the whole
-    // band takes the wall. With the file's emitter 3 cm to the side (along x, or
-    // along y: the width is |(fx bx, fy by)|), a cast shadow is 200 x 0.03 x
+    // band takes the wall. With the file's emitter 3 cm to the side (along x; an
+    // emitter along y could not cast this band, and the cues say so), a cast shadow is 200 x 0.03 x
     // (1/1.5 - 1/2.94) = 1.96 px wide (+ 2 px slack), so the band's pixels more
     // than 3.96 steps from the wall's rim at column 89 (columns 93-99) are the
     // box's own side and take the box's plane (rows far from the band's ends).
@@ -843,6 +843,15 @@ fn an_exr_emitter_attribute_gives_the_fill_its_shadow_geometry() {
                 assert_eq!(&again["views"][0]["depth_image"]["emitter"], recorded);
             }
         }
+        // The acquisition cues take the same emitter (io::depth::emitter): along
+        // y, the direction a vertical emitter's shadows run, the wall continues
+        // across the band, so it is no shadow of that emitter: a dropout.
+        let mode = &report["views"][0]["fill"]["regions"][0]["mode"];
+        assert_eq!(
+            mode,
+            if name == "y" { "membrane" } else { "far_side" },
+            "{name}"
+        );
         fills.push(depths(&bytes));
     }
     let band = |v: usize| (90..100).map(move |u| v * 160 + u);
@@ -856,7 +865,7 @@ fn an_exr_emitter_attribute_gives_the_fill_its_shadow_geometry() {
                 "no emitter, column {u}: {}",
                 fills[0][i]
             );
-            for f in &fills[1..] {
+            for f in &fills[1..2] {
                 let want = if u >= 93 { 1.5 } else { wall };
                 assert!(
                     (f[i] - want).abs() < 0.003,

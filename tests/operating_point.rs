@@ -97,9 +97,10 @@ fn calibrate_write_config_moves_the_default_profiles_threshold_and_detect_flips_
     );
     let config: Value = serde_json::from_slice(&std::fs::read(&cfg).unwrap()).unwrap();
     assert_eq!(config["classify"]["profile"], "model");
-    // (serde_json's default float reading may be one unit in the last place off)
+    // Written and read back exactly (serde_json's `float_roundtrip`: without it
+    // a float may be read one unit in the last place off).
     let written = config["classify"]["model_threshold"].as_f64().unwrap();
-    assert!((written - expected).abs() < 1e-12, "{written} {expected}");
+    assert_eq!(written, expected);
 
     let rep2 = dir.path().join("r2.jsonl");
     let mut args: Vec<String> = ["detect", "--no-timings", "--config"]
@@ -108,6 +109,13 @@ fn calibrate_write_config_moves_the_default_profiles_threshold_and_detect_flips_
     args.extend([s(&cfg).to_string(), "--report".into(), s(&rep2).to_string()]);
     args.extend(inputs.iter().cloned());
     run_ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    // The binary read the config's threshold exactly (the report's parameters).
+    let text = std::fs::read_to_string(&rep2).unwrap();
+    let first: Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    assert_eq!(
+        first["params"]["classify"]["model_threshold"].as_f64(),
+        Some(expected)
+    );
     let after = holes(&std::fs::read_to_string(&rep2).unwrap());
     let mut after_sorted = after.clone();
     after_sorted.sort_by(|a, b| a.2.total_cmp(&b.2));

@@ -87,8 +87,9 @@ pub struct Params {
     /// The emitter's position relative to the camera, camera coordinates
     /// (metres): the projector of structured light, the emitter of time of
     /// flight, the second camera of stereo; for the shadow cues of
-    /// [`acquisition`] (default none: the `--sensor` preset's, if any, see
-    /// [`crate::io::depth::Sensor::baseline`]).
+    /// [`acquisition`] and the fill (default none: an EXR's `emitter`
+    /// attribute, else the `--sensor` preset's, if any; the lookup is
+    /// `io::depth::emitter`).
     pub baseline: Option<[f64; 3]>,
 }
 

@@ -249,8 +249,9 @@ stage_args! {
         /// Depth images: the emitter's position relative to the depth camera, in
         /// camera coordinates (metres; x right, y down): the projector of
         /// structured light (Kinect v1: about 0.075,0,0), the second camera of
-        /// stereo; for the shadow cues [default: the --sensor preset's: 7scenes
-        /// and tum 0.075,0,0; none for the others].
+        /// stereo; for the shadow cues and --fill [default: an EXR's emitter
+        /// attribute, else the --sensor preset's: 7scenes and tum 0.075,0,0;
+        /// none for the others].
         #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
         baseline: Option<String> => |p, v| p.baseline = Some(parse_xyz("baseline", &v)?),
     }

@@ -159,16 +159,14 @@ pub fn fill_view(o: &ViewOutcome, params: &Params) -> Option<DepthFill> {
 }
 
 /// The view's shadow geometry for [`fill_shadowed`]: focal length x emitter
-/// baseline (pixels x metres, `|(fx bx, fy by)|`), when the view's depth image
-/// knows its emitter ([`crate::io::depth::DepthSource::emitter`]: the file's
-/// `emitter` attribute, as `lacuna synth` writes it, or the `--sensor`
-/// preset's baseline); `None` otherwise.
+/// baseline (pixels x metres, `|(fx bx, fy by)|`), when the view is a depth
+/// image whose emitter is known ([`ViewOutcome::emitter`], the one the
+/// acquisition cues used: `--baseline`, else the file's `emitter` attribute, as
+/// `lacuna synth` writes it, else the `--sensor` preset's baseline); `None`
+/// otherwise.
 pub fn shadow_scale(o: &ViewOutcome) -> Option<f64> {
-    match (&o.view.depth, o.view.intrinsics) {
-        (Some(src), Some(k)) => src
-            .emitter()
-            .map(|b| (k.fx * b[0]).hypot(k.fy * b[1]))
-            .filter(|s| *s > 0.0),
+    match (&o.view.depth, o.view.intrinsics, o.emitter) {
+        (Some(_), Some(k), Some(b)) => Some((k.fx * b[0]).hypot(k.fy * b[1])).filter(|s| *s > 0.0),
         _ => None,
     }
 }

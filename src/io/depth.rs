@@ -274,17 +274,40 @@ pub enum Layout {
 /// (`v3f`, camera coordinates, metres): the depth's part's own, else the file's.
 pub const EMITTER_ATTRIBUTE: &str = "emitter";
 
+/// The emitter's position relative to the depth camera (camera coordinates,
+/// metres): the one lookup that the acquisition cues and the fill's shadow
+/// geometry share. By precedence: `explicit` (`--baseline`), else the one the
+/// file records (`source`'s EXR `emitter` attribute), else the `sensor`
+/// preset's ([`Sensor::baseline`]); `None` when none knows.
+///
+/// ```
+/// use lacuna::io::depth::{emitter, Sensor};
+/// let preset = Some(Sensor::SevenScenes);
+/// assert_eq!(emitter(None, None, preset), Some([0.075, 0.0, 0.0]));
+/// assert_eq!(emitter(Some([-0.05, 0.0, 0.0]), None, preset), Some([-0.05, 0.0, 0.0]));
+/// assert_eq!(emitter(None, None, None), None);
+/// ```
+pub fn emitter(
+    explicit: Option<[f64; 3]>,
+    source: Option<&DepthSource>,
+    sensor: Option<Sensor>,
+) -> Option<[f64; 3]> {
+    let recorded = source.and_then(|s| match &s.layout {
+        Layout::Exr { emitter, .. } => *emitter,
+        _ => None,
+    });
+    explicit
+        .or(recorded)
+        .or_else(|| sensor.and_then(Sensor::baseline))
+}
+
 impl DepthSource {
     /// The emitter's position relative to the camera (camera coordinates,
-    /// metres): the one the file records (an EXR `emitter` attribute), else the
-    /// `--sensor` preset's ([`Sensor::baseline`]); `None` when neither knows.
+    /// metres) with no `--baseline` given: the one the file records (an EXR
+    /// `emitter` attribute), else its decoding's `--sensor` preset's
+    /// ([`emitter`]); `None` when neither knows.
     pub fn emitter(&self) -> Option<[f64; 3]> {
-        match &self.layout {
-            Layout::Exr {
-                emitter: Some(e), ..
-            } => Some(*e),
-            _ => self.decoding.sensor.and_then(Sensor::baseline),
-        }
+        emitter(None, Some(self), self.decoding.sensor)
     }
 }
 

@@ -47,7 +47,7 @@ pub(super) fn read(name: &str, bytes: &[u8], params: &ReadParams) -> Result<Rang
         read_body(&header, split.payload).map_err(|e| err(Some(&e.element), e.index, e.message))?;
     let vp = params.viewpoint;
     let result = if let Some(faces) = &data.faces {
-        build_mesh(&data.vertices, faces, vp.unwrap_or([0.0; 3]))
+        build_mesh(&data.vertices, faces, vp)
     } else if let Some(cells) = &data.grid {
         let size = grid_size(&header, cells.len()).map_err(|m| err(Some("range_grid"), None, m))?;
         build_grid(&data.vertices, cells, size, vp)
@@ -596,9 +596,19 @@ fn read_body(header: &Header, payload: &[u8]) -> Result<Data, Located> {
     Ok(data)
 }
 
-/// Adds the vertices and faces of a range mesh.
-fn build_mesh(vertices: &[P3], faces: &Polygons, viewpoint: P3) -> Result<ViewBuilder, Located> {
-    let mut b = ViewBuilder::new(InputKind::PlyMesh, viewpoint);
+/// Adds the vertices and faces of a range mesh. Without `--viewpoint` the
+/// origin is only assumed: a mesh records no scanner position (a reconstruction
+/// such as bun_zipper has its origin inside the object), so the cues that need
+/// the sensor's position are left out or tolerant, as for range grids.
+fn build_mesh(
+    vertices: &[P3],
+    faces: &Polygons,
+    viewpoint: Option<P3>,
+) -> Result<ViewBuilder, Located> {
+    let mut b = ViewBuilder::new(InputKind::PlyMesh, viewpoint.unwrap_or([0.0; 3]));
+    if viewpoint.is_none() {
+        b.viewpoint_assumed();
+    }
     b.track_for_mesh();
     b.reserve(vertices.len());
     for &p in vertices {
