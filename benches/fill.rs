@@ -363,18 +363,23 @@ fn dump_npy(
         ("selective", as_f32(lacuna)),
         ("selective-mask", filled_mask(lacuna, measured)),
     ] {
-        let image = lacuna::io::depth::DepthImage {
-            width: W,
-            height: H,
-            samples: lacuna::io::depth::Samples::F32(data),
-        };
-        let layout = lacuna::io::depth::Layout::Npy {
-            descr: "<f4".into(),
-            fortran_order: false,
-        };
-        let bytes = lacuna::io::npy::encode(&image, &layout).expect("encodes");
-        std::fs::write(dir.join(format!("{name}.{what}.npy")), bytes).expect("dump");
+        dump_one(dir, &format!("{name}.{what}"), data);
     }
+}
+
+/// Writes `DIR/STEM.npy` (float32, W x H).
+fn dump_one(dir: &std::path::Path, stem: &str, data: Vec<f32>) {
+    let image = lacuna::io::depth::DepthImage {
+        width: W,
+        height: H,
+        samples: lacuna::io::depth::Samples::F32(data),
+    };
+    let layout = lacuna::io::depth::Layout::Npy {
+        descr: "<f4".into(),
+        fortran_order: false,
+    };
+    let bytes = lacuna::io::npy::encode(&image, &layout).expect("encodes");
+    std::fs::write(dir.join(format!("{stem}.npy")), bytes).expect("dump");
 }
 
 fn median(v: &[f64]) -> f64 {
@@ -527,7 +532,17 @@ fn render_into(map: &DepthMap, neighbour: &DepthMap, to_map: &Pose) -> Vec<f64> 
 /// neighbours: the nearest rendered depth that at least one other neighbour
 /// confirms within `tol(z)`, averaged with those that confirm it (NaN: no
 /// reference).
-fn reference(measured: &[f64], rendered: &[Vec<f64>], tol: &dyn Fn(f64) -> f64) -> Vec<f64> {
+///
+/// With `far` the farthest such depth instead (averaged with those that
+/// confirm it): the other end of the reference's ambiguity, for
+/// `benches/fill_real_score.py` (the nearest rule takes Kinect's fattened
+/// foreground edges in the neighbours when they are confirmed twice).
+fn reference(
+    measured: &[f64],
+    rendered: &[Vec<f64>],
+    tol: &dyn Fn(f64) -> f64,
+    far: bool,
+) -> Vec<f64> {
     let mut out = vec![f64::NAN; measured.len()];
     let mut zs = Vec::new();
     for i in 0..measured.len() {
@@ -537,6 +552,9 @@ fn reference(measured: &[f64], rendered: &[Vec<f64>], tol: &dyn Fn(f64) -> f64) 
         zs.clear();
         zs.extend(rendered.iter().map(|r| r[i]).filter(|z| z.is_finite()));
         zs.sort_by(f64::total_cmp);
+        if far {
+            zs.reverse();
+        }
         for (k, &z0) in zs.iter().enumerate() {
             let agree: Vec<f64> = zs[k..]
                 .iter()
@@ -662,7 +680,7 @@ fn real_bench() {
             let refined = icp::refine(&map, &nmap, init, ev.icp_iterations, ev.icp_stride, &tol);
             rendered.push(render_into(&map, &nmap, &refined.pose.inverse()));
         }
-        let refd = reference(&measured, &rendered, &tol);
+        let refd = reference(&measured, &rendered, &tol, false);
         invalid[split] += measured.iter().filter(|z| !z.is_finite()).count();
         referenced[split] += refd.iter().filter(|z| z.is_finite()).count();
         let lacuna = {
@@ -702,6 +720,8 @@ fn real_bench() {
                 .map(|z| f32::from(u8::from(z.is_finite())))
                 .collect();
             dump_npy(d, &name, &measured, &refd, labels, &lacuna);
+            let far = reference(&measured, &rendered, &tol, true);
+            dump_one(d, &format!("{name}.truth-far"), as_f32(&far));
         }
     }
     println!();

@@ -302,6 +302,9 @@ pub struct MeshFill {
     /// Artifact holes left open (loops crossing in the domain, points that do
     /// not project, a constraint edge split).
     pub skipped: Vec<u32>,
+    /// Artifact holes left open because the depth fill withholds them: gaps
+    /// that show the background ([`FillMode::SeeThrough`]; depth images only).
+    pub see_through: Vec<u32>,
 }
 
 /// One closed hole.
@@ -313,4 +316,8 @@ pub struct MeshHoleFill {
     pub points: usize,
     /// New faces.
     pub faces: usize,
+    /// The depth fill's mode for the hole, whose depths the new points at
+    /// its pixels take (depth images only; absent otherwise: faired).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mode: Option<FillMode>,
 }

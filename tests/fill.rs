@@ -265,14 +265,20 @@ fn shadows_take_the_far_wall_and_dropouts_the_surface_around() {
         "{}",
         worst(&dropout)
     );
-    let mut modes: Vec<&str> = report["views"][0]["fill"]["regions"]
+    let modes = sorted_modes(&report["views"][0]["fill"]["regions"]);
+    assert_eq!(modes, ["far_side", "membrane"], "{report}");
+}
+
+/// The `mode` of every entry of a report list, sorted.
+fn sorted_modes(list: &Value) -> Vec<&str> {
+    let mut modes: Vec<&str> = list
         .as_array()
         .unwrap()
         .iter()
         .map(|r| r["mode"].as_str().unwrap())
         .collect();
     modes.sort_unstable();
-    assert_eq!(modes, ["far_side", "membrane"], "{report}");
+    modes
 }
 
 #[test]
@@ -900,4 +906,157 @@ fn synth_scenes_record_their_projector_in_the_exr() {
         }
     }
     assert!(with > 0);
+}
+
+/// Runs detect on `input` with `--fill-mesh` (ascii PLY), `--fill` and `args`;
+/// returns the PLY without and with the mesh fill, the repaired depth image and
+/// the report.
+fn mesh_and_depth_fill(input: &str, args: &[&str]) -> (Ply, Ply, DepthImage, Value) {
+    let dir = tempdir();
+    let run_ply = |name: &str, mesh: bool| {
+        let out = dir.path().join(name);
+        let png_out = dir.path().join(format!("{name}.png"));
+        let mut all = vec!["detect", "--no-timings", input, "--ascii", "-o", s(&out)];
+        all.extend(args);
+        if mesh {
+            all.extend(["--fill-mesh", "--fill", s(&png_out)]);
+        }
+        all.extend(["--report", "-"]);
+        let report: Value = serde_json::from_slice(&run_ok(&all).stdout).unwrap();
+        let depth = mesh.then(|| png(&png_out));
+        (read_ascii_ply(&out), depth, report)
+    };
+    let (base, _, _) = run_ply("base.ply", false);
+    let (filled, depth, report) = run_ply("filled.ply", true);
+    (base, filled, depth.unwrap(), report)
+}
+
+#[test]
+fn fill_mesh_follows_the_depth_fill_across_a_shadow_wider_than_its_cast_part() {
+    // The scene's 10-pixel band (columns 90-99) beside the box at 1.5 m, with
+    // the 7scenes preset's 7.5 cm emitter baseline: a cast shadow is 200 x
+    // 0.075 x (1/1.5 - 1/2.96) = 4.9 px wide (+ 2 px slack), so columns 96-99
+    // (7 or more steps from the wall's rim at column 89) are the box's own
+    // side. The mesh patch takes the depth fill's surfaces there: the wall on
+    // columns 90-95, the box's plane on 96-99; a membrane from rim to rim would
+    // run between the two.
+    let dir = tempdir();
+    let input = scene_png(dir.path());
+    let mut args = SCENE_K.to_vec();
+    args.extend([
+        "--profile",
+        "paper",
+        "--threshold",
+        "-1",
+        "--sensor",
+        "7scenes",
+    ]);
+    let (base, filled, depth, report) = mesh_and_depth_fill(&input, &args);
+    let mesh_fill = &report["views"][0]["mesh_fill"];
+    let modes = sorted_modes(&mesh_fill["holes"]);
+    assert_eq!(modes, ["far_side", "membrane"], "{report}");
+    assert_eq!(mesh_fill["see_through"], serde_json::json!([]));
+    let nv = base.vertices.len();
+    let (_, truth) = scene();
+    let d = u16s(&depth);
+    let (mut wall, mut side) = (0, 0);
+    for (p, _, _) in &filled.vertices[nv..] {
+        let (u, v) = (200.0 * p[0] / p[2] + 80.0, 200.0 * p[1] / p[2] + 60.0);
+        let (ur, vr) = (u.round(), v.round());
+        assert!((u - ur).abs() < 1e-6 && (v - vr).abs() < 1e-6, "{u} {v}");
+        let i = vr as usize * 160 + ur as usize;
+        // Every new point is the depth fill's pixel (millimetre rounding).
+        assert!(
+            (p[2] - f64::from(d[i]) / 1000.0).abs() < 6e-4,
+            "({u}, {v}): {} vs {}",
+            p[2],
+            d[i]
+        );
+        if (40.0..80.0).contains(&v) && (90.0..100.0).contains(&u) {
+            let want = if u >= 96.0 { 1.5 } else { truth[i] };
+            assert!((p[2] - want).abs() < 3e-3, "({u}, {v}): {} vs {want}", p[2]);
+            if u >= 96.0 {
+                side += 1;
+            } else {
+                wall += 1;
+            }
+        }
+    }
+    assert_eq!((wall, side), (6 * 40, 4 * 40));
+    let (uses, repeated) = edge_uses(&filled.faces);
+    assert!(!repeated);
+    for (&(a, b), &n) in &uses {
+        if a >= nv || b >= nv {
+            assert_eq!(n, 2, "edge {a}-{b} at a new point");
+        }
+    }
+}
+
+#[test]
+fn fill_mesh_leaves_a_gap_that_shows_the_background_open() {
+    // A plate at 1.5 m facing the camera with a square gap (columns 50-109,
+    // rows 30-89): through its centre (columns 62-97, rows 42-77) the wall at
+    // 3 m is measured, the 12-pixel band around it is not. Both holes are
+    // artifacts here (paper profile, threshold -1), but the gap's outer rim is
+    // one layer and its island lies behind: the depth fill withholds it
+    // (see_through), and so does the mesh fill. A dropout disk on the plate is
+    // closed.
+    let dir = tempdir();
+    let (w, h) = (160usize, 120usize);
+    let mut raw = vec![1500u16; w * h];
+    for v in 0..h {
+        for u in 0..w {
+            let gap = (50..110).contains(&u) && (30..90).contains(&v);
+            let centre = (62..98).contains(&u) && (42..78).contains(&v);
+            let dropout = (u as f64 - 25.0).hypot(v as f64 - 60.0) < 8.0;
+            if centre {
+                raw[v * w + u] = 3000;
+            } else if gap || dropout {
+                raw[v * w + u] = 0;
+            }
+        }
+    }
+    let bytes = lacuna::io::png::encode_u16(160, 120, &raw).unwrap();
+    let input = s(&write(dir.path(), "gap.png", bytes)).to_string();
+    let mut args = SCENE_K.to_vec();
+    args.extend(["--profile", "paper", "--threshold", "-1"]);
+    let (base, filled, depth, report) = mesh_and_depth_fill(&input, &args);
+    let view = &report["views"][0];
+    let regions = view["fill"]["regions"].as_array().unwrap();
+    let gap: Vec<u64> = regions
+        .iter()
+        .filter(|r| r["mode"] == "see_through")
+        .map(|r| r["hole"].as_u64().unwrap())
+        .collect();
+    assert_eq!(gap.len(), 1, "{report}");
+    assert_eq!(view["mesh_fill"]["see_through"], serde_json::json!(gap));
+    let closed = view["mesh_fill"]["holes"].as_array().unwrap();
+    assert_eq!(closed.len(), 1, "{report}");
+    assert_eq!(closed[0]["mode"], "membrane");
+    // The gap stays invalid in the depth image and open in the mesh: each of
+    // its contour edges has the one kept face it had.
+    let d = u16s(&depth);
+    for v in 30..90 {
+        for u in 50..110 {
+            let i = v * w + u;
+            assert_eq!(d[i], raw[i], "({u}, {v})");
+        }
+    }
+    let (uses, _) = edge_uses(&filled.faces);
+    let (base_uses, _) = edge_uses(&base.faces);
+    let c = &filled.contours[&(gap[0] as i64)];
+    for k in 0..c.len() {
+        let (a, b) = (c[k], c[(k + 1) % c.len()]);
+        if a != b {
+            let e = (a.min(b), a.max(b));
+            assert_eq!(uses[&e], base_uses[&e], "edge {a}-{b}");
+        }
+    }
+    // The dropout's new points lie on the plate.
+    let nv = base.vertices.len();
+    assert!(filled.vertices.len() > nv + 100);
+    for (p, hole, _) in &filled.vertices[nv..] {
+        assert_eq!(*hole, closed[0]["hole"].as_i64().unwrap());
+        assert!((p[2] - 1.5).abs() < 1e-3, "{p:?}");
+    }
 }

@@ -18,6 +18,13 @@
 //!    points fixed, solved by successive over-relaxation. The patch is the
 //!    membrane spanned by the rim.
 //!
+//! On a depth image (triangulated in its pixel grid) the patch follows the depth
+//! fill ([`super::fill_view`]) instead: a Steiner point at a pixel the depth
+//! fill fills takes that depth, unprojected like the image's own pixels (a
+//! shadow's far surface, split by the cast shadow's width; a dropout's
+//! surface), and only the others are faired; a hole the depth fill withholds as
+//! a see-through gap stays open ([`MeshFill::see_through`]).
+//!
 //! A hole whose loops cross in the domain, whose points do not all project, or
 //! whose constraint edges the triangulation had to split is left open and
 //! counted ([`MeshFill::skipped`]). The view's own points and faces are never
@@ -25,7 +32,7 @@
 
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
-use crate::outcome::{Class, ViewOutcome};
+use crate::outcome::{Class, FillMode, ViewOutcome};
 use crate::view::P3;
 
 /// Steiner points keep at least this many spacings from every loop edge.
@@ -54,6 +61,7 @@ pub fn fill_mesh(o: &ViewOutcome) -> MeshFill {
     } else {
         1.0
     };
+    let guide = DepthGuide::of(o);
     let mut out = MeshFill::default();
     let base = o.view.points.len() as u32;
     for h in o
@@ -61,16 +69,31 @@ pub fn fill_mesh(o: &ViewOutcome) -> MeshFill {
         .iter()
         .filter(|h| h.classification.class == Class::Artifact)
     {
+        let mode = guide
+            .as_ref()
+            .and_then(|g| g.modes.get(&h.hole.id).copied());
+        if mode == Some(FillMode::SeeThrough) {
+            out.see_through.push(h.hole.id);
+            continue;
+        }
         let loops: Vec<&Vec<u32>> = std::iter::once(&h.hole.contour)
             .chain(&h.hole.islands)
             .collect();
         let next = base + out.points.len() as u32;
-        match close_hole(o, &projected.positions, &loops, spacing, next) {
+        let hole = Hole {
+            positions: &projected.positions,
+            loops: &loops,
+            spacing,
+            next,
+            guide: guide.as_ref(),
+        };
+        match close_hole(o, &hole) {
             Some((points, faces)) => {
                 out.holes.push(MeshHoleFill {
                     hole: h.hole.id,
                     points: points.len(),
                     faces: faces.len(),
+                    mode,
                 });
                 out.point_hole
                     .extend(std::iter::repeat_n(h.hole.id, points.len()));
@@ -81,6 +104,76 @@ pub fn fill_mesh(o: &ViewOutcome) -> MeshFill {
         }
     }
     out
+}
+
+/// The depth fill of a depth image's view ([`super::fill_view`]), which the
+/// mesh fill follows: its mode per hole (a see-through gap stays open) and
+/// the depth of each pixel it fills, which the new point at that pixel takes
+/// (a shadow's far surface, the occluder's side beyond the cast shadow's width,
+/// a dropout's surface).
+struct DepthGuide<'a> {
+    modes: std::collections::HashMap<u32, FillMode>,
+    /// `(pixel index, depth)`, in pixel order.
+    values: Vec<(u32, f64)>,
+    source: &'a crate::io::depth::DepthSource,
+    intrinsics: crate::view::Intrinsics,
+    width: u32,
+    height: u32,
+}
+
+impl<'a> DepthGuide<'a> {
+    /// `None` unless `o` is a depth image triangulated in its pixel grid.
+    fn of(o: &'a ViewOutcome) -> Option<Self> {
+        let (source, intrinsics, grid) = (
+            o.view.depth.as_deref()?,
+            o.view.intrinsics?,
+            o.view.grid.as_ref()?,
+        );
+        if o.mesh.projection != crate::view::Projection::Pixel {
+            return None;
+        }
+        let fill = super::fill_view(o, &super::Params::default())?;
+        Some(DepthGuide {
+            modes: fill
+                .regions
+                .iter()
+                .filter_map(|r| Some((r.hole?, r.mode)))
+                .collect(),
+            values: fill.values,
+            source,
+            intrinsics,
+            width: grid.width,
+            height: grid.height,
+        })
+    }
+
+    /// The depth fill's point at domain position `p`, when `p` is the centre
+    /// of a pixel the depth fill filled.
+    fn point(&self, p: [f64; 2]) -> Option<P3> {
+        let (u, v) = (p[0].round(), p[1].round());
+        if (p[0] - u).abs() > 1e-9 || (p[1] - v).abs() > 1e-9 || u < 0.0 || v < 0.0 {
+            return None;
+        }
+        if u >= f64::from(self.width) || v >= f64::from(self.height) {
+            return None;
+        }
+        let i = (v as u64 * u64::from(self.width) + u as u64) as u32;
+        let k = self.values.binary_search_by_key(&i, |e| e.0).ok()?;
+        Some(
+            self.source
+                .unproject(&self.intrinsics, u, v, self.values[k].1),
+        )
+    }
+}
+
+/// One hole to close: its loops' domain positions, the lattice spacing, the
+/// index of its first new point and the depth fill to follow, if any.
+struct Hole<'a> {
+    positions: &'a [Option<[f64; 2]>],
+    loops: &'a [&'a Vec<u32>],
+    spacing: f64,
+    next: u32,
+    guide: Option<&'a DepthGuide<'a>>,
 }
 
 fn artifact_ids(o: &ViewOutcome) -> Vec<u32> {
@@ -123,13 +216,14 @@ fn segment_dist_sq(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// The new points and faces of one hole (`next`: the index of its first new
 /// point), or `None` when it cannot be closed cleanly.
-fn close_hole(
-    o: &ViewOutcome,
-    positions: &[Option<[f64; 2]>],
-    loops: &[&Vec<u32>],
-    spacing: f64,
-    next: u32,
-) -> Option<(Vec<P3>, Vec<[u32; 3]>)> {
+fn close_hole(o: &ViewOutcome, hole: &Hole) -> Option<(Vec<P3>, Vec<[u32; 3]>)> {
+    let Hole {
+        positions,
+        loops,
+        spacing,
+        next,
+        guide,
+    } = *hole;
     let mut polys: Vec<Vec<[f64; 2]>> = Vec::with_capacity(loops.len());
     for l in loops {
         let poly: Option<Vec<[f64; 2]>> = l
@@ -210,7 +304,6 @@ fn close_hole(
         put(&mut cdt, p, Node::New(k as u32))?;
     }
     // Every loop edge must still be an edge (no constraint was split).
-    let n_new = steiner.len();
     let index = |n: Node| match n {
         Node::Point(v) => v,
         Node::New(k) => next + k,
@@ -246,7 +339,11 @@ fn close_hole(
             }
         }
     }
-    let points = fair(o, &faces, next, n_new, &polys);
+    let pinned: Vec<Option<P3>> = steiner
+        .iter()
+        .map(|&p| guide.and_then(|g| g.point(p)))
+        .collect();
+    let points = fair(o, &faces, next, &pinned, &polys);
     Some((points, faces))
 }
 
@@ -257,15 +354,17 @@ enum Node {
     New(u32),
 }
 
-/// Umbrella fairing of the `n` new points (indices `next..next + n`) over
-/// `faces`, the view's points fixed (module docs).
+/// Umbrella fairing of the new points (indices `next..next + n`, `n =
+/// pinned.len()`) over `faces`, the view's points and the new points `pinned`
+/// to a position fixed (module docs).
 fn fair(
     o: &ViewOutcome,
     faces: &[[u32; 3]],
     next: u32,
-    n: usize,
+    pinned: &[Option<P3>],
     polys: &[Vec<[f64; 2]>],
 ) -> Vec<P3> {
+    let n = pinned.len();
     if n == 0 {
         return Vec::new();
     }
@@ -301,7 +400,10 @@ fn fair(
     for &v in &fixed {
         extent = extent.max(crate::geom::dist(o.view.points[v as usize], mean));
     }
-    let mut x = vec![mean; n];
+    let mut x: Vec<P3> = pinned.iter().map(|p| p.unwrap_or(mean)).collect();
+    if pinned.iter().all(Option::is_some) {
+        return x;
+    }
     let cells = polys
         .iter()
         .flatten()
@@ -315,7 +417,7 @@ fn fair(
         let mut moved = 0.0f64;
         for k in 0..n {
             let list = &neighbours[k];
-            if list.is_empty() {
+            if list.is_empty() || pinned[k].is_some() {
                 continue;
             }
             let mut s = [0.0; 3];

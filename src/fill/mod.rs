@@ -102,24 +102,7 @@ pub struct DepthFill {
 pub fn fill_view(o: &ViewOutcome, params: &Params) -> Option<DepthFill> {
     let grid = o.view.grid.as_ref()?;
     let (w, h) = (grid.width as usize, grid.height as usize);
-    let mut depth = vec![f64::NAN; w.checked_mul(h)?];
-    match &o.view.depth {
-        Some(src) => {
-            for (i, d) in depth.iter_mut().enumerate() {
-                if let Some(m) = src.decoding.metres(src.image.samples.get(i)) {
-                    *d = m;
-                }
-            }
-        }
-        None => {
-            for (p, px) in o.view.points.iter().zip(&grid.pixels) {
-                let d = crate::geom::dist(*p, o.view.viewpoint);
-                if let Some(slot) = depth.get_mut(px[1] as usize * w + px[0] as usize) {
-                    *slot = d;
-                }
-            }
-        }
-    }
+    let n = w.checked_mul(h)?;
     let pixel = |i: &u32| {
         let p = grid.pixels[*i as usize];
         [f64::from(p[0]), f64::from(p[1])]
@@ -149,13 +132,35 @@ pub fn fill_view(o: &ViewOutcome, params: &Params) -> Option<DepthFill> {
         repair: params.fill_small,
         guard: true,
     }));
-    Some(fill_shadowed(
-        &depth,
-        grid.width,
-        grid.height,
-        &regions,
-        shadow_scale(o),
-    ))
+    let scale = shadow_scale(o);
+    match &o.view.depth {
+        // A depth image is decoded only where the fill looks: the regions'
+        // pixels, their rings and the invalid pixels reached from the border.
+        Some(src) if src.image.samples.len() == n => {
+            let at = |i: usize| {
+                src.decoding
+                    .metres(src.image.samples.get(i))
+                    .unwrap_or(f64::NAN)
+            };
+            Some(fill_raster(&at, grid.width, grid.height, &regions, scale))
+        }
+        _ => {
+            let mut depth = vec![f64::NAN; n];
+            for (p, px) in o.view.points.iter().zip(&grid.pixels) {
+                let d = crate::geom::dist(*p, o.view.viewpoint);
+                if let Some(slot) = depth.get_mut(px[1] as usize * w + px[0] as usize) {
+                    *slot = d;
+                }
+            }
+            Some(fill_shadowed(
+                &depth,
+                grid.width,
+                grid.height,
+                &regions,
+                scale,
+            ))
+        }
+    }
 }
 
 /// The view's shadow geometry for [`fill_shadowed`]: focal length x emitter
@@ -215,10 +220,27 @@ pub fn fill_shadowed(
     regions: &[Region],
     shadow_scale: Option<f64>,
 ) -> DepthFill {
+    fill_raster(&|i| depth[i], width, height, regions, shadow_scale)
+}
+
+/// The depth of pixel `i` (row-major; NaN or non-positive: not measured).
+type Raster<'a> = &'a dyn Fn(usize) -> f64;
+
+/// [`fill_shadowed`] over a raster read pixel by pixel, only where needed.
+fn fill_raster(
+    depth: Raster,
+    width: u32,
+    height: u32,
+    regions: &[Region],
+    shadow_scale: Option<f64>,
+) -> DepthFill {
     let (w, h) = (width as usize, height as usize);
-    let valid = |i: usize| depth[i].is_finite() && depth[i] > 0.0;
+    let valid = |i: usize| {
+        let z = depth(i);
+        z.is_finite() && z > 0.0
+    };
     // Owner (region index + 1) of every invalid pixel strictly inside a region.
-    let mut owner = vec![0u32; depth.len()];
+    let mut owner = vec![0u32; w * h];
     let mut own: Vec<Vec<usize>> = Vec::with_capacity(regions.len());
     for (k, region) in regions.iter().enumerate() {
         let mut pixels = Vec::new();
@@ -233,12 +255,11 @@ pub fn fill_shadowed(
     // Invalid pixels outside every region reached from the image border: the
     // border regions, never filled.
     let free = |i: usize, owner: &[u32]| !valid(i) && owner[i] == 0;
-    let mut border = vec![false; depth.len()];
-    let mut stack: Vec<usize> = (0..w * h)
-        .filter(|&i| {
-            let (u, v) = (i % w, i / w);
-            u == 0 || v == 0 || u + 1 == w || v + 1 == h
-        })
+    let mut border = vec![false; w * h];
+    // The image's edge pixels (rows 0 and h-1, columns 0 and w-1).
+    let mut stack: Vec<usize> = (0..w)
+        .chain((w * h.saturating_sub(1)..w * h).filter(|_| h > 1))
+        .chain((1..h.saturating_sub(1)).flat_map(|v| [v * w, v * w + w - 1]))
         .collect();
     while let Some(i) = stack.pop() {
         if border[i] || !free(i, &owner) {
@@ -392,7 +413,7 @@ fn bbox(pixels: &[usize], w: usize, h: usize, r: usize) -> [usize; 4] {
 }
 
 /// The measured pixels within [`RING`] of `pixels`.
-fn ring(depth: &[f64], w: usize, h: usize, pixels: &[usize]) -> Vec<RingPixel> {
+fn ring(depth: Raster, w: usize, h: usize, pixels: &[usize]) -> Vec<RingPixel> {
     if pixels.is_empty() {
         return Vec::new();
     }
@@ -418,7 +439,7 @@ fn ring(depth: &[f64], w: usize, h: usize, pixels: &[usize]) -> Vec<RingPixel> {
             continue;
         }
         let index = (v0 + k / bw) * w + u0 + k % bw;
-        let z = depth[index];
+        let z = depth(index);
         if z.is_finite() && z > 0.0 {
             out.push(RingPixel {
                 index,
@@ -555,7 +576,7 @@ fn surface(samples: &[(f64, f64, f64)], quadric: bool) -> Option<impl Fn(f64, f6
 
 /// Fills one region's `pixels`: the mode and the `(index, depth)` values.
 fn fill_region(
-    depth: &[f64],
+    depth: Raster,
     w: usize,
     h: usize,
     pixels: &[usize],

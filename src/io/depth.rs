@@ -297,6 +297,8 @@ pub struct DepthSource {
     pub layout: Layout,
     /// How they were turned into metres.
     pub decoding: DepthDecoding,
+    /// What the metres measure (planar depth or distance along the ray).
+    pub kind: DepthKind,
 }
 
 /// How raw values become metres ([`DepthDecoding::new`] resolves the presets).
@@ -405,6 +407,15 @@ impl DepthDecoding {
 }
 
 impl DepthSource {
+    /// The point of pixel `(u, v)` at `metres` (of this image's [`DepthKind`]),
+    /// as the reader unprojects it.
+    pub fn unproject(&self, k: &Intrinsics, u: f64, v: f64, metres: f64) -> crate::view::P3 {
+        match self.kind {
+            DepthKind::Planar => k.unproject_planar(u, v, metres),
+            DepthKind::Radial => k.unproject_radial(u, v, metres),
+        }
+    }
+
     /// The raw samples with `values` (`(pixel index, metres)`) written in, and
     /// how many were written; every
     /// other sample is the one read, bit for bit. A value no raw sample can hold
@@ -548,6 +559,7 @@ pub fn to_view(
         image,
         layout,
         decoding,
+        kind: params.depth,
     }));
     b.finish().map_err(|source| ReadError::View {
         path: name.to_string(),
