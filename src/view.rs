@@ -325,6 +325,9 @@ impl ViewBuilder {
     /// can actually hold (hostile headers).
     pub fn reserve(&mut self, n: usize) {
         self.points.reserve(n);
+        if let Some(px) = &mut self.pixels {
+            px.reserve(n);
+        }
     }
 
     /// Counts an invalid return that never had coordinates (e.g. an invalid depth

@@ -182,7 +182,22 @@ fn detect_delaunay(
     // regions that reach it.
     let kept = |t: u32| !removed[t as usize];
     let mut borders = Vec::new();
+    // Only kept triangles on the outer face or beside a region that reaches it
+    // can start a border loop: marked from those regions' triangles.
+    let mut beside_outside = vec![false; mesh.triangles.len()];
+    for (members, _) in (regions.triangles.iter().zip(&regions.touches_hull)).filter(|(_, h)| **h) {
+        for &u in members {
+            for &t in &mesh.neighbors[u as usize] {
+                if t != NONE && !removed[t as usize] {
+                    beside_outside[t as usize] = true;
+                }
+            }
+        }
+    }
     for t in 0..mesh.triangles.len() as u32 {
+        if !beside_outside[t as usize] && !mesh.neighbors[t as usize].contains(&NONE) {
+            continue;
+        }
         for e in 0..3 {
             let n = mesh.neighbors[t as usize][e];
             let toward_outside = n == NONE || {

@@ -526,16 +526,15 @@ pub fn to_view(
     let (w, h) = (image.width as usize, image.height as usize);
     let mut b = ViewBuilder::new_grid(kind, [0.0; 3], image.width, image.height);
     b.intrinsics(k);
-    let depth: Vec<Option<f64>> = (0..w * h)
-        .map(|i| decoding.metres(image.samples.get(i)))
-        .collect();
-    b.reserve(depth.iter().filter(|d| d.is_some()).count());
+    let depth = metres_of(&decoding, &image.samples);
+    b.reserve(depth.iter().filter(|d| !d.is_nan()).count());
     for v in 0..h {
         for u in 0..w {
-            let Some(d) = depth[v * w + u] else {
+            let d = depth[v * w + u];
+            if d.is_nan() {
                 b.count_invalid();
                 continue;
-            };
+            }
             let (uf, vf) = (u as f64, v as f64);
             let p = match params.depth {
                 DepthKind::Planar => k.unproject_planar(uf, vf, d),
@@ -553,6 +552,20 @@ pub fn to_view(
         path: name.to_string(),
         source,
     })
+}
+
+/// [`DepthDecoding::metres`] of every sample, NaN where the pixel is invalid
+/// (`metres` never gives NaN). A large 16-bit image decodes each of the 65,536
+/// raw values once and looks its samples up: the same values, bit for bit.
+fn metres_of(decoding: &DepthDecoding, samples: &Samples) -> Vec<f64> {
+    let one = |raw: f64| decoding.metres(raw).unwrap_or(f64::NAN);
+    match samples {
+        Samples::U16(s) if s.len() > 1 << 17 => {
+            let table: Vec<f64> = (0..=u16::MAX).map(|r| one(f64::from(r))).collect();
+            s.iter().map(|&r| table[usize::from(r)]).collect()
+        }
+        _ => (0..samples.len()).map(|i| one(samples.get(i))).collect(),
+    }
 }
 
 /// Largest number of pixel bytes believed for `file_len` compressed bytes:

@@ -94,6 +94,13 @@ pub fn break_ties(mesh: &mut TriMesh, seeds: impl IntoIterator<Item = u32>) -> b
     if !on_lattice(mesh) {
         return false;
     }
+    flip_to_canonical(mesh, seeds);
+    true
+}
+
+/// [`break_ties`] without its checks, for a Delaunay triangulation whose
+/// positions are known to be on the integer lattice (the grid path's pixels).
+pub(super) fn flip_to_canonical(mesh: &mut TriMesh, seeds: impl IntoIterator<Item = u32>) {
     let mut stack: Vec<(u32, u8)> = Vec::new();
     for t in seeds {
         stack.extend((0..3).map(|e| (t, e)));
@@ -129,7 +136,6 @@ pub fn break_ties(mesh: &mut TriMesh, seeds: impl IntoIterator<Item = u32>) -> b
         relink(mesh, n_bc, t as u32, u as u32);
         stack.extend([(t as u32, 0), (t as u32, 2), (u as u32, 0), (u as u32, 1)]);
     }
-    true
 }
 
 /// In triangle `n`, makes the link that pointed to `old` point to `new`.
@@ -147,7 +153,7 @@ fn relink(mesh: &mut TriMesh, n: u32, old: u32, new: u32) {
 
 /// Rotates triangle `t` so that its smallest point index comes first
 /// (orientation and adjacency kept).
-fn rotate_min_first(mesh: &mut TriMesh, t: usize) {
+pub(super) fn rotate_min_first(mesh: &mut TriMesh, t: usize) {
     let tri = mesh.triangles[t];
     let r = (0..3).min_by_key(|&i| tri[i]).unwrap_or(0);
     if r != 0 {
@@ -158,7 +164,7 @@ fn rotate_min_first(mesh: &mut TriMesh, t: usize) {
 }
 
 /// The canonical sort key of a rotated triangle: first point, then second.
-fn key(tri: &[u32; 3]) -> u64 {
+pub(super) fn key(tri: &[u32; 3]) -> u64 {
     (u64::from(tri[0]) << 32) | u64::from(tri[1])
 }
 

@@ -23,7 +23,12 @@
 //! everywhere on a grid) are then broken by [`super::canonical`] in both this
 //! path and the spade path, and the triangles numbered canonically, so the two
 //! give the same [`super::TriMesh`] triangle for triangle; `tests/mesher.rs`
-//! compares them on benchmark scenes.
+//! compares them on benchmark scenes. When the points are numbered row by row
+//! (every reader numbers them so), the triangulation path writes the canonical
+//! order directly in one pass over the pixels, with the ties of the irregular
+//! region broken before it is stitched to the full cells, instead of
+//! [`grid_triangles`] followed by the tie-breaking and numbering passes over
+//! the whole mesh (the same mesh, `tests::the_direct_canonical_order_equals_the_general_route`).
 
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 
@@ -203,6 +208,226 @@ pub fn grid_triangles(grid: &Grid) -> Option<GridTriangles> {
     })
 }
 
+/// The grid fast path's triangulation already tie-broken ([`super::canonical`])
+/// and numbered canonically, written in that order directly, for a grid whose
+/// points are numbered row by row (`pixels` strictly increasing in `(v, u)`:
+/// what every reader gives) with `positions` its pixels. `Err` hands the
+/// positions back when that does not hold, or the grid does not suit the fast
+/// path: the caller then takes the general route ([`grid_triangles`], then
+/// tie-breaking and sorting), which gives the same mesh or falls back to spade.
+///
+/// With that numbering a full cell's triangles `(p00, p10, p01)` and
+/// `(p10, p11, p01)` are already rotated (smallest index first), and the
+/// triangles whose first point is pixel `i` are the lower triangle of the cell
+/// right of `i` (second point `i + 1`, the smallest possible), the upper one of
+/// the cell left of it and irregular ones; so one pass over the pixels emits
+/// every triangle at its canonical place. Tie-breaking flips only edges between
+/// two irregular triangles (a full cell's circle holds no pixel but its four
+/// corners, so no quadrilateral across a cell side is cocircular), so it runs on
+/// the irregular triangles alone, before they are linked to the full cells.
+pub(crate) fn canonical_grid_mesh(
+    grid: &Grid,
+    positions: Vec<[f64; 2]>,
+) -> Result<super::TriMesh, Vec<[f64; 2]>> {
+    let (w, h) = (grid.width as usize, grid.height as usize);
+    let Some(size) = w.checked_mul(h) else {
+        return Err(positions);
+    };
+    if w < 2 || h < 2 || positions.len() != grid.pixels.len() {
+        return Err(positions);
+    }
+    // Row-major numbering (no pixel twice, none outside).
+    let mut at = vec![NONE; size];
+    let mut next_slot = 0usize;
+    for (i, &[u, v]) in grid.pixels.iter().enumerate() {
+        let (u, v) = (u as usize, v as usize);
+        let slot = v * w + u;
+        if u >= w || v >= h || slot < next_slot {
+            return Err(positions);
+        }
+        at[slot] = i as u32;
+        next_slot = slot + 1;
+    }
+    let (cw, ch) = (w - 1, h - 1);
+    // Full cells, and the irregular pixels: valid corners of a cell that is not.
+    let mut full = vec![false; cw * ch];
+    let mut irregular_pixel = vec![false; size];
+    for (y, full_row) in full.chunks_exact_mut(cw).enumerate() {
+        let (row, next) = (&at[y * w..(y + 1) * w], &at[(y + 1) * w..(y + 2) * w]);
+        let cells = row.windows(2).zip(next.windows(2));
+        for (x, (f, (r, n))) in full_row.iter_mut().zip(cells).enumerate() {
+            *f = r[0] != NONE && r[1] != NONE && n[0] != NONE && n[1] != NONE;
+            if !*f {
+                for c in [
+                    y * w + x,
+                    y * w + x + 1,
+                    (y + 1) * w + x,
+                    (y + 1) * w + x + 1,
+                ] {
+                    irregular_pixel[c] = true;
+                }
+            }
+        }
+    }
+    let mut irregular: Vec<Pixel> = Vec::new();
+    for (slot, (&i, &irr)) in at.iter().zip(&irregular_pixel).enumerate() {
+        if irr && i != NONE {
+            irregular.push(Pixel {
+                position: Point2::new((slot % w) as f64, (slot / w) as f64),
+                index: i,
+                u: (slot % w) as u32,
+                v: (slot / w) as u32,
+            });
+        }
+    }
+    drop(irregular_pixel);
+    // The irregular region's triangles (point indices) and their adjacency
+    // among themselves; NONE across the region's boundary.
+    let mut mesh = super::TriMesh {
+        projection: crate::view::Projection::Pixel,
+        positions,
+        triangles: Vec::new(),
+        neighbors: Vec::new(),
+        duplicates: 0,
+        unprojectable: 0,
+        from_mesh: false,
+        nonmanifold_edges: 0,
+    };
+    if irregular.len() >= 3 {
+        let Ok(dt) = DelaunayTriangulation::<Pixel>::bulk_load(irregular) else {
+            return Err(mesh.positions);
+        };
+        let mut ours = vec![NONE; dt.num_inner_faces() + 1];
+        for face in dt.inner_faces() {
+            let vs = face.adjacent_edges().map(|e| *e.from().data());
+            let cu = (vs[0].u + vs[1].u + vs[2].u) as usize / 3;
+            let cv = (vs[0].v + vs[1].v + vs[2].v) as usize / 3;
+            if cu < cw && cv < ch && !full[cv * cw + cu] {
+                ours[face.fix().index()] = mesh.triangles.len() as u32;
+                mesh.triangles.push(vs.map(|p| p.index));
+            }
+        }
+        mesh.neighbors = vec![[NONE; 3]; mesh.triangles.len()];
+        let full_tri = |c: usize, _: bool| if full[c] { 0 } else { NONE };
+        for face in dt.inner_faces() {
+            let t = ours[face.fix().index()];
+            if t == NONE {
+                continue;
+            }
+            for (e, edge) in face.adjacent_edges().iter().enumerate() {
+                if let Some(g) = edge.rev().face().as_inner() {
+                    let across = ours[g.fix().index()];
+                    let (a, b) = (*edge.from().data(), *edge.to().data());
+                    if across != NONE {
+                        mesh.neighbors[t as usize][e] = across;
+                    } else if cell_side([a.u, a.v], [b.u, b.v], cw, ch, full_tri).is_none() {
+                        // Across lies a full cell, so this must be one of its sides.
+                        return Err(mesh.positions);
+                    }
+                }
+            }
+        }
+    }
+    let m = mesh.triangles.len();
+    super::canonical::flip_to_canonical(&mut mesh, 0..m as u32);
+    for t in 0..m {
+        super::canonical::rotate_min_first(&mut mesh, t);
+    }
+    let mut sorted: Vec<u32> = (0..m as u32).collect();
+    sorted.sort_unstable_by_key(|&t| super::canonical::key(&mesh.triangles[t as usize]));
+    // One pass over the pixels in index order: each triangle at its place.
+    let n = 2 * full.iter().filter(|&&f| f).count() + m;
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(n);
+    let (mut lower, mut upper) = (vec![NONE; cw * ch], vec![NONE; cw * ch]);
+    let mut placed = vec![NONE; m];
+    let mut r = 0usize;
+    let mut last = 0u64;
+    let mut increasing = true;
+    let mut emit = |tri: [u32; 3], triangles: &mut Vec<[u32; 3]>| {
+        let k = super::canonical::key(&tri);
+        increasing &= triangles.is_empty() || k > last;
+        last = k;
+        triangles.push(tri);
+        triangles.len() as u32 - 1
+    };
+    for y in 0..h {
+        let row = &at[y * w..(y + 1) * w];
+        // The next row and this row's cells (none on the last row).
+        let (next, full_row): (&[u32], &[bool]) = if y < ch {
+            (&at[(y + 1) * w..(y + 2) * w], &full[y * cw..(y + 1) * cw])
+        } else {
+            (&[], &[])
+        };
+        for (x, &i) in row.iter().enumerate() {
+            if i == NONE {
+                continue;
+            }
+            if full_row.get(x) == Some(&true) {
+                lower[y * cw + x] = emit([i, row[x + 1], next[x]], &mut triangles);
+            }
+            // The upper triangle of the cell on the left, merged by second
+            // point with the irregular triangles that start here.
+            let mut left = (x > 0 && full_row.get(x - 1) == Some(&true)).then(|| x - 1);
+            while let Some(&t) = sorted.get(r) {
+                let tri = mesh.triangles[t as usize];
+                if tri[0] != i {
+                    break;
+                }
+                if let Some(l) = left.filter(|_| next[x] < tri[1]) {
+                    upper[y * cw + l] = emit([i, next[x], next[l]], &mut triangles);
+                    left = None;
+                }
+                placed[t as usize] = emit(tri, &mut triangles);
+                r += 1;
+            }
+            if let Some(l) = left {
+                upper[y * cw + l] = emit([i, next[x], next[l]], &mut triangles);
+            }
+        }
+    }
+    if n == 0 || r != m || !increasing || triangles.len() != n {
+        return Err(mesh.positions);
+    }
+    // Adjacency: full cells among themselves, the irregular triangles among
+    // themselves, then the two linked along the full cells' sides.
+    let mut neighbors = vec![[NONE; 3]; n];
+    for (c, (x, y)) in (0..ch)
+        .flat_map(|y| (0..cw).map(move |x| (x, y)))
+        .enumerate()
+    {
+        if !full[c] {
+            continue;
+        }
+        let below = if y > 0 { upper[c - cw] } else { NONE };
+        let left = if x > 0 { upper[c - 1] } else { NONE };
+        let right = if x + 1 < cw { lower[c + 1] } else { NONE };
+        let above = if y + 1 < ch { lower[c + cw] } else { NONE };
+        neighbors[lower[c] as usize] = [below, upper[c], left];
+        neighbors[upper[c] as usize] = [right, above, lower[c]];
+    }
+    let of_cell = |c: usize, up: bool| if up { upper[c] } else { lower[c] };
+    for t in 0..m {
+        let ours = placed[t] as usize;
+        let tri = mesh.triangles[t];
+        for e in 0..3 {
+            let across = mesh.neighbors[t][e];
+            if across != NONE {
+                neighbors[ours][e] = placed[across as usize];
+                continue;
+            }
+            let (a, b) = (tri[e], tri[(e + 1) % 3]);
+            let (pa, pb) = (grid.pixels[a as usize], grid.pixels[b as usize]);
+            if let Some((side, slot)) = cell_side(pa, pb, cw, ch, of_cell) {
+                neighbors[ours][e] = side;
+                neighbors[side as usize][slot] = ours as u32;
+            }
+        }
+    }
+    mesh.triangles = triangles;
+    mesh.neighbors = neighbors;
+    Ok(mesh)
+}
+
 /// Links irregular triangle `t`, on the left of `a -> b`, with the full-cell
 /// triangle on its right; returns that triangle, or `None` if `a -> b` is not
 /// the side of a full cell.
@@ -215,30 +440,40 @@ fn link(
     ch: usize,
     cell_tri: &[u32],
 ) -> Option<u32> {
-    let (side, slot) = cell_side(a, b, cw, ch, cell_tri)?;
+    let of_cell = |c: usize, upper: bool| match cell_tri[c] {
+        NONE => NONE,
+        first => first + u32::from(upper),
+    };
+    let (side, slot) = cell_side([a.u, a.v], [b.u, b.v], cw, ch, of_cell)?;
     neighbors[side as usize][slot] = t;
     Some(side)
 }
 
-/// The full-cell triangle on the right of the unit edge `a -> b` (an irregular
-/// triangle lies on its left) and the index of that edge in it.
-fn cell_side(a: &Pixel, b: &Pixel, cw: usize, ch: usize, cell_tri: &[u32]) -> Option<(u32, usize)> {
-    let (du, dv) = (b.u as i64 - a.u as i64, b.v as i64 - a.v as i64);
+/// The full-cell triangle on the right of the unit edge `a -> b` (pixels; an
+/// irregular triangle lies on its left) and the index of that edge in it;
+/// `of_cell(cell, upper)` is a cell's lower (`(p00, p10, p01)`) or upper
+/// (`(p10, p11, p01)`) triangle, [`NONE`] when the cell is not full.
+fn cell_side(
+    a: [u32; 2],
+    b: [u32; 2],
+    cw: usize,
+    ch: usize,
+    of_cell: impl Fn(usize, bool) -> u32,
+) -> Option<(u32, usize)> {
+    let ([au, av], [bu, bv]) = (a.map(i64::from), b.map(i64::from));
+    let (du, dv) = (bu - au, bv - av);
     let (x, y, upper, slot) = match (du, dv) {
-        (1, 0) => (a.u as i64, a.v as i64 - 1, true, 1), // top side of the cell below
-        (-1, 0) => (b.u as i64, a.v as i64, false, 0),   // bottom side of the cell above
-        (0, 1) => (a.u as i64, a.v as i64, false, 2),    // left side of the cell on the right
-        (0, -1) => (a.u as i64 - 1, b.v as i64, true, 0), // right side of the cell on the left
+        (1, 0) => (au, av - 1, true, 1),  // top side of the cell below
+        (-1, 0) => (bu, av, false, 0),    // bottom side of the cell above
+        (0, 1) => (au, av, false, 2),     // left side of the cell on the right
+        (0, -1) => (au - 1, bv, true, 0), // right side of the cell on the left
         _ => return None,
     };
     if x < 0 || y < 0 || x as usize >= cw || y as usize >= ch {
         return None;
     }
-    let first = cell_tri[y as usize * cw + x as usize];
-    if first == NONE {
-        return None;
-    }
-    Some((if upper { first + 1 } else { first }, slot))
+    let t = of_cell(y as usize * cw + x as usize, upper);
+    (t != NONE).then_some((t, slot))
 }
 
 #[cfg(test)]
@@ -343,6 +578,36 @@ mod tests {
                 assert_eq!(merged.triangles, sorted.triangles, "seed {seed} {variant}");
                 assert_eq!(merged.neighbors, sorted.neighbors, "seed {seed} {variant}");
             }
+        }
+    }
+
+    #[test]
+    fn the_direct_canonical_order_equals_the_general_route() {
+        use crate::mesh::canonical::sort_canonical_grid;
+        use crate::mesh::grid::canonical_grid_mesh;
+        for seed in 0..80 {
+            let (w, h) = (20 + (seed % 7) as u32 * 5, 12 + (seed % 5) as u32 * 4);
+            let view = random_grid(seed, w, h, 2 + (seed % 6) as usize);
+            let grid = view.grid.clone().unwrap();
+            let positions: Vec<[f64; 2]> = grid
+                .pixels
+                .iter()
+                .map(|&[u, v]| [u as f64, v as f64])
+                .collect();
+            let (mut general, full_end) = tied_mesh(&grid);
+            sort_canonical_grid(&mut general, full_end);
+            let direct = canonical_grid_mesh(&grid, positions.clone()).unwrap();
+            direct.sanity_check().unwrap();
+            assert_eq!(direct.triangles, general.triangles, "seed {seed}");
+            assert_eq!(direct.neighbors, general.neighbors, "seed {seed}");
+            assert_eq!(direct.positions, positions);
+            // Another numbering: handed back for the general route.
+            let mut reversed = grid.clone();
+            reversed.pixels.reverse();
+            assert_eq!(
+                canonical_grid_mesh(&reversed, positions.clone()).unwrap_err(),
+                positions
+            );
         }
     }
 

@@ -87,6 +87,27 @@ enum Gap {
     Metric(Vec<Metric>),
 }
 
+/// Which triangles have an edge `too_long(a, b)`: each undirected edge is
+/// judged once, and marks both of its triangles.
+fn mark_long(mesh: &TriMesh, too_long: impl Fn(usize, usize) -> bool) -> Vec<bool> {
+    let mut removed = vec![false; mesh.triangles.len()];
+    for (t, (tri, nb)) in mesh.triangles.iter().zip(&mesh.neighbors).enumerate() {
+        for e in 0..3 {
+            let u = nb[e];
+            if u != NONE && (u as usize) < t {
+                continue;
+            }
+            if too_long(tri[e] as usize, tri[(e + 1) % 3] as usize) {
+                removed[t] = true;
+                if u != NONE {
+                    removed[u as usize] = true;
+                }
+            }
+        }
+    }
+    removed
+}
+
 /// Applies the rule to every edge of `mesh` (whose points are `view.points`).
 pub fn remove_long_edges(view: &RangeView, mesh: &TriMesh, params: &Params) -> Removal {
     // Organized views: h and its median from the pixel grid (grid_edges).
@@ -123,49 +144,48 @@ pub fn remove_long_edges(view: &RangeView, mesh: &TriMesh, params: &Params) -> R
         .iter()
         .map(|&p| super::projection::range_of(p, vp, mesh.projection))
         .collect();
-    let too_long = |a: usize, b: usize| -> bool {
-        let (pa, pb) = (mesh.positions[a], mesh.positions[b]);
-        let spans_gap = match &gap {
-            Gap::Shortest(h) => length_2d(pa, pb) > params.alpha * h[a].min(h[b]),
-            Gap::Metric(m) => {
-                let e = [pb[0] - pa[0], pb[1] - pa[1]];
-                m[a].length(e).min(m[b].length(e)) > params.alpha
-            }
-        };
-        if spans_gap {
-            return true;
+    let removed = match &gap {
+        // The organized views' case, with each point's position, h and range
+        // side by side: the same tests in the same arithmetic.
+        Gap::Shortest(h) if !xy && params.max_edge.is_none() => {
+            let point: Vec<[f64; 4]> = (mesh.positions.iter().zip(h).zip(&range))
+                .map(|((&[x, y], &h), &r)| [x, y, h, r])
+                .collect();
+            let (alpha, depth_jump) = (params.alpha, params.depth_jump);
+            mark_long(mesh, |a, b| {
+                let (a, b) = (&point[a], &point[b]);
+                length_2d([a[0], a[1]], [b[0], b[1]]) > alpha * a[2].min(b[2])
+                    || depth_jump.is_some_and(|j| (a[3] - b[3]).abs() > j * a[3].min(b[3]))
+            })
         }
-        let jump = (range[a] - range[b]).abs();
-        if xy {
-            if params.max_step.is_some_and(|s| jump > s) {
+        _ => mark_long(mesh, |a: usize, b: usize| -> bool {
+            let (pa, pb) = (mesh.positions[a], mesh.positions[b]);
+            let spans_gap = match &gap {
+                Gap::Shortest(h) => length_2d(pa, pb) > params.alpha * h[a].min(h[b]),
+                Gap::Metric(m) => {
+                    let e = [pb[0] - pa[0], pb[1] - pa[1]];
+                    m[a].length(e).min(m[b].length(e)) > params.alpha
+                }
+            };
+            if spans_gap {
                 return true;
             }
-        } else if params
-            .depth_jump
-            .is_some_and(|j| jump > j * range[a].min(range[b]))
-        {
-            return true;
-        }
-        params
-            .max_edge
-            .is_some_and(|m| dist(view.points[a], view.points[b]) > m)
-    };
-    let mut removed = vec![false; mesh.triangles.len()];
-    // Judge each undirected edge once and mark both of its triangles.
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        for e in 0..3 {
-            let u = mesh.neighbors[t][e];
-            if u != NONE && (u as usize) < t {
-                continue;
-            }
-            if too_long(tri[e] as usize, tri[(e + 1) % 3] as usize) {
-                removed[t] = true;
-                if u != NONE {
-                    removed[u as usize] = true;
+            let jump = (range[a] - range[b]).abs();
+            if xy {
+                if params.max_step.is_some_and(|s| jump > s) {
+                    return true;
                 }
+            } else if params
+                .depth_jump
+                .is_some_and(|j| jump > j * range[a].min(range[b]))
+            {
+                return true;
             }
-        }
-    }
+            params
+                .max_edge
+                .is_some_and(|m| dist(view.points[a], view.points[b]) > m)
+        }),
+    };
     let count = removed.iter().filter(|&&r| r).count();
     let metrics = match gap {
         Gap::Metric(m) => m,

@@ -264,6 +264,11 @@ fn grid_mesh(view: &RangeView, positions: Vec<[f64; 2]>) -> Result<GridOutcome, 
     let Some(grid) = &view.grid else {
         return Err(TriangulateError::NotOrganized);
     };
+    // Points numbered row by row (every reader): canonical order directly.
+    let positions = match grid::canonical_grid_mesh(grid, positions) {
+        Ok(mesh) => return Ok(GridOutcome::Mesh(mesh)),
+        Err(back) => back,
+    };
     let Some(found) = grid::grid_triangles(grid).filter(|f| !f.triangles.is_empty()) else {
         return Ok(GridOutcome::Unsuitable(positions));
     };
