@@ -24,6 +24,16 @@ pub const FAR_SIDE_MIN_SHARE: f64 = 0.2;
 /// (the rim's 10th to 90th percentile of depth) behind the spanning surface.
 pub const STEP_MARGIN_SHARE: f64 = 0.25;
 
+/// The rim's band: the region pixels within this many rings (8-neighbourhood
+/// steps) of the region's edge. There a registration error of a pixel, or the
+/// nearest-pixel look-up alone, lands a neighbour's reading on the rim's own
+/// surface just outside the hole; on the band, a neighbour's surface reading
+/// beside an edge needs support ([`crate::evidence::vote`]). Measured on synth
+/// furniture scenes, where ICP moves the exact poses by up to a pixel: the
+/// surface votes that made thin plates' cut-outs (background without a
+/// return) artifacts lay in the first ring (`docs/ALGORITHM.md`).
+pub const RIM_BAND_RINGS: usize = 1;
+
 /// A hole's region with the spanning surface's depth at each pixel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Span {
@@ -45,6 +55,9 @@ pub struct Span {
     /// A stepped rim's far depth (its 90th percentile): free space must reach
     /// behind it too (NaN when the rim is not stepped).
     pub far_floor: f64,
+    /// Whether the pixel lies within [`RIM_BAND_RINGS`] of the region's edge,
+    /// where a neighbour's surface vote is no evidence.
+    pub band: Vec<bool>,
 }
 
 impl Span {
@@ -196,6 +209,7 @@ pub fn span(map: &DepthMap, pixels: Vec<usize>, margin: &dyn Fn(f64) -> f64) -> 
     };
     let far_floor = if stepped { q(0.9) } else { f64::NAN };
     Some(Span {
+        band: rim_band(&pixels, &slot, w, h, RIM_BAND_RINGS),
         step_margin,
         far_floor,
         depth: values.iter().map(|&s| map.camera.span_depth(s)).collect(),
@@ -203,6 +217,34 @@ pub fn span(map: &DepthMap, pixels: Vec<usize>, margin: &dyn Fn(f64) -> f64) -> 
         stepped,
         layers,
     })
+}
+
+/// Whether each of `pixels` lies within `rings` 8-neighbourhood steps of a
+/// pixel outside the region (or of the image's edge).
+fn rim_band(
+    pixels: &[usize],
+    slot: &std::collections::HashMap<usize, usize>,
+    w: usize,
+    h: usize,
+    rings: usize,
+) -> Vec<bool> {
+    let r = rings as isize;
+    pixels
+        .iter()
+        .map(|&i| {
+            let (u, v) = ((i % w) as isize, (i / w) as isize);
+            (-r..=r).any(|dv| {
+                (-r..=r).any(|du| {
+                    let (x, y) = (u + du, v + dv);
+                    x < 0
+                        || y < 0
+                        || x >= w as isize
+                        || y >= h as isize
+                        || !slot.contains_key(&(y as usize * w + x as usize))
+                })
+            })
+        })
+        .collect()
 }
 
 /// The rim's layers along each region pixel's row run (`[0]`) and column run
@@ -559,6 +601,7 @@ mod tests {
             layers: vec![layers; n],
             step_margin,
             far_floor: f64::NAN,
+            band: vec![false; n],
         }
     }
 
@@ -621,6 +664,59 @@ mod tests {
             sp.step_margin
         );
         assert_eq!(sp.far_floor, 2.0);
+    }
+
+    /// The surface votes of a neighbour at the hole's own pose that measured
+    /// `seen(u, v)`, on the 5 x 5 hole of [`hand_span`] with its rim's band.
+    fn surface_votes(seen: impl Fn(u32, u32) -> Option<f64>) -> usize {
+        use crate::evidence::vote::{Gates, Votes, vote_neighbour};
+        let mut s = hand_span(1.0, [f64::NAN; 2], 0.0);
+        let w = 12;
+        let slot: std::collections::HashMap<usize, usize> =
+            s.pixels.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+        s.band = rim_band(&s.pixels, &slot, w, w, RIM_BAND_RINGS);
+        assert_eq!(s.band.iter().filter(|&&b| b).count(), 16);
+        let map = map_with(12, 12, |_, _| Some(1.0));
+        let other = map_with(12, 12, seen);
+        let mut v = Votes::new(s.pixels.len());
+        let (tol, margin) = (|z: f64| 0.01 * z, |z: f64| 0.05 * z);
+        let gates = Gates {
+            tol: &tol,
+            margin: &margin,
+        };
+        vote_neighbour(
+            &map,
+            &s,
+            &other,
+            &crate::pose::Pose::IDENTITY,
+            &mut v,
+            &gates,
+        );
+        v.surface.iter().filter(|&&b| b).count()
+    }
+
+    #[test]
+    fn surface_read_beside_an_edge_on_the_rims_band_needs_support() {
+        let inner = |u: u32, v: u32| (4..=6).contains(&u) && (4..=6).contains(&v);
+        // A thin plate's cut-out (the 3 x 3 inside) with nothing behind it, the
+        // neighbour a pixel off: it reads the plate on the band, beside the
+        // cut-out it sees through, and nothing inside. No surface vote.
+        assert_eq!(surface_votes(|u, v| (!inner(u, v)).then_some(1.0)), 0);
+        // A shadow on a wall that the neighbour sees, but for its own shadow
+        // left of the hole: the band's readings beside it are supported by the
+        // whole readings elsewhere.
+        assert_eq!(surface_votes(|u, _| (u > 2).then_some(1.0)), 25);
+        // An occluder in front of the wall does not break the wall's readings.
+        assert_eq!(
+            surface_votes(|u, _| Some(if u <= 2 { 0.5 } else { 1.0 })),
+            25
+        );
+        // One reading on the plate beside the cut-out, inside the band, with
+        // the rest of the plate whole: the reading stands (a whole one supports it).
+        assert_eq!(
+            surface_votes(|u, v| (!(u == 4 && v == 4)).then_some(1.0)),
+            24
+        );
     }
 
     #[test]

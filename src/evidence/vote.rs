@@ -57,44 +57,49 @@ impl Votes {
 
     /// Pixel `k`'s vote from a view: `far` is what it measured where the
     /// farthest candidate of the spanning surface would be, `(measured,
-    /// depth)`; `near` the same for every candidate. Free space when the view
-    /// saw farther than the farthest candidate by `margin(d)`, surface when it
-    /// measured within `tol(d)` of any candidate ([`Gates`]); returns whether
-    /// it voted (never on a missing measurement).
+    /// depth, whole)`; `all` the same for every candidate. Free space when the
+    /// view saw farther than the farthest candidate by `margin(d)` (recorded
+    /// at once), surface when it measured within `tol(d)` of any candidate
+    /// ([`Gates`]), [`Cast::EdgeSurface`] when no such reading was whole
+    /// (left to the caller); never a vote on a missing measurement.
     fn cast(
         &mut self,
         k: usize,
-        far: Option<(f64, f64)>,
-        all: impl Iterator<Item = Option<(f64, f64)>>,
+        far: Option<Look>,
+        all: impl Iterator<Item = Option<Look>>,
         gates: &Gates,
-    ) -> bool {
-        if let Some((measured, d)) = far
+    ) -> Cast {
+        if let Some((measured, d, _)) = far
             && measured.is_finite()
             && measured > d + (gates.margin)(d)
         {
             self.free[k] = true;
-            return true;
+            return Cast::Free;
         }
-        for (measured, d) in all.flatten() {
+        let mut cast = Cast::Nothing;
+        for (measured, d, whole) in all.flatten() {
             if measured.is_finite() && (measured - d).abs() <= (gates.tol)(d) {
-                self.surface[k] = true;
-                return true;
+                if whole {
+                    return Cast::Surface;
+                }
+                cast = Cast::EdgeSurface;
             }
         }
-        false
+        cast
     }
 
     /// The votes of one view on every span pixel `k`: `look(i, d)` says what
     /// the view measured for span pixel `i` and where it would see the
-    /// surface at depth `d` of the hole's view (`(measured, depth)`, `None`:
-    /// outside its image); returns whether it gave any. Free space must reach
-    /// behind the farthest candidate surface ([`Span::farthest`]: the rim's
-    /// far layer, not a membrane between the layers); surface may be on any.
+    /// surface at depth `d` of the hole's view ([`Look`], `None`: outside its
+    /// image); returns whether it gave any. Free space must reach behind the
+    /// farthest candidate surface ([`Span::farthest`]: the rim's far layer,
+    /// not a membrane between the layers); surface may be on any, on the rim's
+    /// band ([`Span::band`]) only where the view measured a whole surface.
     fn cast_all(
         &mut self,
         span: &Span,
         gates: &Gates,
-        mut look: impl FnMut(usize, f64) -> Option<(f64, f64)>,
+        mut look: impl FnMut(usize, f64) -> Option<Look>,
     ) -> bool {
         let mut any = false;
         let margin = |d: f64| (gates.margin)(d).max(span.step_margin);
@@ -102,6 +107,12 @@ impl Votes {
             tol: gates.tol,
             margin: &margin,
         };
+        // Surface readings beside an edge on the rim's band count only when
+        // this view also gave a surface vote elsewhere in the hole (a whole
+        // reading, or one off the band): the rim's own surface, re-read a
+        // pixel off, gives only the former.
+        let mut edge_band = Vec::new();
+        let mut inner = false;
         for (k, &i) in span.pixels.iter().enumerate() {
             let far = span.farthest(k);
             if !far.is_finite() {
@@ -112,7 +123,26 @@ impl Votes {
             for (slot, d) in all.iter_mut().zip(span.candidates(k)) {
                 *slot = if d == far { seen_far } else { look(i, d) };
             }
-            any |= self.cast(k, seen_far, all.into_iter(), gates);
+            let cast = self.cast(k, seen_far, all.into_iter(), gates);
+            let surface = match cast {
+                Cast::Surface => true,
+                Cast::EdgeSurface if span.band[k] => {
+                    edge_band.push(k);
+                    false
+                }
+                Cast::EdgeSurface => true,
+                Cast::Free | Cast::Nothing => false,
+            };
+            if surface {
+                self.surface[k] = true;
+                inner = true;
+            }
+            any |= surface || cast == Cast::Free;
+        }
+        if inner {
+            for k in edge_band {
+                self.surface[k] = true;
+            }
         }
         any
     }
@@ -137,10 +167,57 @@ impl Votes {
     }
 }
 
+/// What a view measured for a point of the spanning surface: `(measured,
+/// depth, whole)`: its reading at the point's pixel, the point's depth in it,
+/// and whether the reading is on a whole surface ([`whole`]).
+type Look = (f64, f64, bool);
+
+/// Whether pixel `j` of `map` is inside a whole surface: its eight neighbours
+/// all measured, none farther than `margin` behind it (a nearer neighbour is
+/// an occluder in front of the surface, not its end). Beside a missing or a
+/// farther reading, a registration error of a pixel, or the nearest-pixel
+/// look-up alone, can put what the view measured of the hole's rim onto the
+/// hole's spanning surface: a thin plate's cut-out, whose rim continues the
+/// spanning plane and ends where the view sees through the cut-out.
+fn whole(map: &DepthMap, j: usize, margin: &dyn Fn(f64) -> f64) -> bool {
+    let (w, h) = (map.width as usize, map.height as usize);
+    let (u, v) = (j % w, j / w);
+    if u == 0 || v == 0 || u + 1 >= w || v + 1 >= h {
+        return false;
+    }
+    let d = map.depth[j];
+    let m = margin(d);
+    [
+        j - w - 1,
+        j - w,
+        j - w + 1,
+        j - 1,
+        j + 1,
+        j + w - 1,
+        j + w,
+        j + w + 1,
+    ]
+    .iter()
+    .all(|&q| map.depth[q] - d <= m)
+}
+
+/// What one reading says of a pixel of the spanning surface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Cast {
+    /// Free space behind the surface.
+    Free,
+    /// Surface, read on a whole surface.
+    Surface,
+    /// Surface, read beside a depth edge or a missing reading.
+    EdgeSurface,
+    /// No vote.
+    Nothing,
+}
+
 /// The hole's own view's votes on its measured region pixels; returns whether
 /// it gave any.
 pub fn vote_self(map: &DepthMap, span: &Span, votes: &mut Votes, gates: &Gates) -> bool {
-    votes.cast_all(span, gates, |i, d| Some((map.depth[i], d)))
+    votes.cast_all(span, gates, |i, d| Some((map.depth[i], d, true)))
 }
 
 /// A neighbour's votes: `to_neighbour` maps the hole's view frame to the
@@ -154,9 +231,10 @@ pub fn vote_neighbour(
     gates: &Gates,
 ) -> bool {
     let w = map.width as usize;
+    let margin = gates.margin;
     votes.cast_all(span, gates, |i, d| {
         let x = map.camera.unproject((i % w) as f64, (i / w) as f64, d);
         let (j, dn) = neighbour.look_up(to_neighbour.apply(x))?;
-        Some((neighbour.depth[j], dn))
+        Some((neighbour.depth[j], dn, whole(neighbour, j, margin)))
     })
 }
