@@ -176,7 +176,7 @@ pub fn local_metrics(mesh: &TriMesh) -> Vec<Metric> {
         yy: 0.0,
     };
     let mut edges: Vec<[f64; 2]> = Vec::new();
-    let mut scratch: Vec<f64> = Vec::new();
+    let mut scratch = FitScratch::default();
     (0..n)
         .map(|v| {
             edges.clear();
@@ -200,12 +200,41 @@ pub fn local_metrics(mesh: &TriMesh) -> Vec<Metric> {
         .collect()
 }
 
+/// Reused buffers of [`fit_metric`]: the edges' lengths in edge order, and
+/// their [`total_key`]s for selection.
+#[derive(Default)]
+struct FitScratch {
+    lengths: Vec<f64>,
+    keys: Vec<i64>,
+}
+
+/// The integer that `f64::total_cmp` compares for `x`: the integer order of
+/// the keys is the total order of the values, so selecting on keys picks the
+/// same value as selecting on the values with `total_cmp`, with cheaper
+/// comparisons. [`from_total_key`] inverts it.
+fn total_key(x: f64) -> i64 {
+    let bits = x.to_bits() as i64;
+    bits ^ ((((bits >> 63) as u64) >> 1) as i64)
+}
+
+/// The value of a [`total_key`] (the same flip undoes itself: it keeps the sign bit).
+fn from_total_key(key: i64) -> f64 {
+    f64::from_bits((key ^ ((((key >> 63) as u64) >> 1) as i64)) as u64)
+}
+
+/// The `nth` smallest (0-based, `total_cmp` order) of `values` (not empty),
+/// through the key buffer `keys`.
+fn nth_total(keys: &mut Vec<i64>, values: impl Iterator<Item = f64>, nth: usize) -> f64 {
+    keys.clear();
+    keys.extend(values.map(total_key));
+    from_total_key(*keys.select_nth_unstable(nth).1)
+}
+
 /// The robust metric of one neighbourhood's edge vectors (not empty).
-fn fit_metric(edges: &[[f64; 2]], scratch: &mut Vec<f64>) -> Metric {
-    scratch.clear();
-    scratch.extend(edges.iter().map(|e| e[0] * e[0] + e[1] * e[1]));
-    let q = (3 * scratch.len()) / 4;
-    let (_, &mut upper_sq, _) = scratch.select_nth_unstable_by(q, f64::total_cmp);
+fn fit_metric(edges: &[[f64; 2]], scratch: &mut FitScratch) -> Metric {
+    let FitScratch { lengths, keys } = scratch;
+    let q = (3 * edges.len()) / 4;
+    let upper_sq = nth_total(keys, edges.iter().map(|e| e[0] * e[0] + e[1] * e[1]), q);
     if upper_sq.is_nan() || upper_sq <= 0.0 {
         return Metric {
             xx: 0.0,
@@ -216,14 +245,14 @@ fn fit_metric(edges: &[[f64; 2]], scratch: &mut Vec<f64>) -> Metric {
     let mut metric = Metric::isotropic(upper_sq.sqrt());
     let mut limit = START_TRIM * START_TRIM;
     for pass in 0..PASSES + 1 {
+        lengths.clear();
+        lengths.extend(edges.iter().map(|&e| metric.length_sq(e)));
         if pass > 0 {
-            scratch.clear();
-            scratch.extend(edges.iter().map(|&e| metric.length_sq(e)));
-            limit = TRIM * TRIM * median_in_place(scratch);
+            limit = TRIM * TRIM * nth_total(keys, lengths.iter().copied(), lengths.len() / 2);
         }
         let (mut sxx, mut sxy, mut syy, mut count) = (0.0, 0.0, 0.0, 0usize);
-        for &e in edges {
-            if metric.length_sq(e) <= limit {
+        for (&e, &l) in edges.iter().zip(lengths.iter()) {
+            if l <= limit {
                 sxx += e[0] * e[0];
                 sxy += e[0] * e[1];
                 syy += e[1] * e[1];
@@ -241,11 +270,15 @@ fn fit_metric(edges: &[[f64; 2]], scratch: &mut Vec<f64>) -> Metric {
     }
     let metric = damp_anisotropy(metric);
     // The scale: the median of the edges that fit (hole-spanning ones left out).
-    scratch.clear();
-    scratch.extend(edges.iter().map(|&e| metric.length_sq(e)));
-    let limit = TRIM * TRIM * median_in_place(scratch);
-    scratch.retain(|&l| l <= limit);
-    let scale = median_in_place(scratch);
+    lengths.clear();
+    lengths.extend(edges.iter().map(|&e| metric.length_sq(e)));
+    let limit = TRIM * TRIM * nth_total(keys, lengths.iter().copied(), lengths.len() / 2);
+    let fit = lengths.iter().filter(|&&l| l <= limit).count();
+    let scale = nth_total(
+        keys,
+        lengths.iter().copied().filter(|&l| l <= limit),
+        fit / 2,
+    );
     if scale > 0.0 && scale.is_finite() {
         Metric {
             xx: metric.xx / scale,
@@ -321,13 +354,6 @@ fn eigen_sym(a: f64, b: f64, c: f64) -> (f64, f64) {
     let mean = 0.5 * (a + c);
     let r = (0.25 * (a - c) * (a - c) + b * b).sqrt();
     (mean - r, mean + r)
-}
-
-/// The upper median of a non-empty slice (reordered).
-fn median_in_place(v: &mut [f64]) -> f64 {
-    let mid = v.len() / 2;
-    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
-    *m
 }
 
 /// Each point's Delaunay neighbours (compressed rows).
@@ -411,6 +437,113 @@ pub fn median(values: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The metric fit as it was written before the key selection: the values
+    /// selected with `total_cmp`, lengths recomputed in each filter.
+    fn fit_metric_reference(edges: &[[f64; 2]]) -> Metric {
+        fn median(v: &mut [f64]) -> f64 {
+            let mid = v.len() / 2;
+            *v.select_nth_unstable_by(mid, f64::total_cmp).1
+        }
+        let mut scratch: Vec<f64> = edges.iter().map(|e| e[0] * e[0] + e[1] * e[1]).collect();
+        let q = (3 * scratch.len()) / 4;
+        let upper_sq = *scratch.select_nth_unstable_by(q, f64::total_cmp).1;
+        if upper_sq.is_nan() || upper_sq <= 0.0 {
+            return Metric {
+                xx: 0.0,
+                xy: 0.0,
+                yy: 0.0,
+            };
+        }
+        let mut metric = Metric::isotropic(upper_sq.sqrt());
+        let mut limit = START_TRIM * START_TRIM;
+        for pass in 0..PASSES + 1 {
+            if pass > 0 {
+                scratch = edges.iter().map(|&e| metric.length_sq(e)).collect();
+                limit = TRIM * TRIM * median(&mut scratch);
+            }
+            let (mut sxx, mut sxy, mut syy, mut count) = (0.0, 0.0, 0.0, 0usize);
+            for &e in edges {
+                if metric.length_sq(e) <= limit {
+                    sxx += e[0] * e[0];
+                    sxy += e[0] * e[1];
+                    syy += e[1] * e[1];
+                    count += 1;
+                }
+            }
+            if count == 0 {
+                break;
+            }
+            let c = count as f64;
+            let Some(next) = inverse_bounded(sxx / c, sxy / c, syy / c) else {
+                break;
+            };
+            metric = next;
+        }
+        let metric = damp_anisotropy(metric);
+        scratch = edges.iter().map(|&e| metric.length_sq(e)).collect();
+        let limit = TRIM * TRIM * median(&mut scratch);
+        scratch.retain(|&l| l <= limit);
+        let scale = median(&mut scratch);
+        if scale > 0.0 && scale.is_finite() {
+            Metric {
+                xx: metric.xx / scale,
+                xy: metric.xy / scale,
+                yy: metric.yy / scale,
+            }
+        } else {
+            metric
+        }
+    }
+
+    #[test]
+    fn the_key_selection_fits_the_same_metric_bit_for_bit() {
+        let mut rng = crate::synth::fixtures::Rng::new(7);
+        let mut scratch = FitScratch::default();
+        for case in 0..3000 {
+            let n = 1 + case % 60;
+            // Scan-line-like anisotropy, repeated lengths (lattices), zeros.
+            let (sx, sy) = (1.0 + (case % 7) as f64, 0.2 + (case % 3) as f64);
+            let edges: Vec<[f64; 2]> = (0..n)
+                .map(|i| match (case + i) % 9 {
+                    0 => [0.0, 0.0],
+                    1 | 2 => [((i % 3) as f64 - 1.0) * sx, ((i % 2) as f64) * sy],
+                    _ => [(rng.next_f64() - 0.5) * sx, (rng.next_f64() - 0.5) * sy],
+                })
+                .collect();
+            let (a, b) = (
+                fit_metric(&edges, &mut scratch),
+                fit_metric_reference(&edges),
+            );
+            assert_eq!(
+                [a.xx, a.xy, a.yy].map(f64::to_bits),
+                [b.xx, b.xy, b.yy].map(f64::to_bits),
+                "case {case}"
+            );
+        }
+    }
+
+    #[test]
+    fn total_keys_order_like_total_cmp_and_invert() {
+        let v = [
+            f64::NEG_INFINITY,
+            -2.5,
+            -0.0,
+            0.0,
+            1e-300,
+            1.0,
+            3.5,
+            f64::INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        for &a in &v {
+            assert_eq!(from_total_key(total_key(a)).to_bits(), a.to_bits());
+            for &b in &v {
+                assert_eq!(total_key(a).cmp(&total_key(b)), a.total_cmp(&b), "{a} {b}");
+            }
+        }
+    }
 
     #[test]
     fn insert_keeps_the_k_smallest() {
