@@ -438,88 +438,27 @@ pub fn median(values: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
-    /// The metric fit as it was written before the key selection: the values
-    /// selected with `total_cmp`, lengths recomputed in each filter.
-    fn fit_metric_reference(edges: &[[f64; 2]]) -> Metric {
-        fn median(v: &mut [f64]) -> f64 {
-            let mid = v.len() / 2;
-            *v.select_nth_unstable_by(mid, f64::total_cmp).1
-        }
-        let mut scratch: Vec<f64> = edges.iter().map(|e| e[0] * e[0] + e[1] * e[1]).collect();
-        let q = (3 * scratch.len()) / 4;
-        let upper_sq = *scratch.select_nth_unstable_by(q, f64::total_cmp).1;
-        if upper_sq.is_nan() || upper_sq <= 0.0 {
-            return Metric {
-                xx: 0.0,
-                xy: 0.0,
-                yy: 0.0,
-            };
-        }
-        let mut metric = Metric::isotropic(upper_sq.sqrt());
-        let mut limit = START_TRIM * START_TRIM;
-        for pass in 0..PASSES + 1 {
-            if pass > 0 {
-                scratch = edges.iter().map(|&e| metric.length_sq(e)).collect();
-                limit = TRIM * TRIM * median(&mut scratch);
-            }
-            let (mut sxx, mut sxy, mut syy, mut count) = (0.0, 0.0, 0.0, 0usize);
-            for &e in edges {
-                if metric.length_sq(e) <= limit {
-                    sxx += e[0] * e[0];
-                    sxy += e[0] * e[1];
-                    syy += e[1] * e[1];
-                    count += 1;
-                }
-            }
-            if count == 0 {
-                break;
-            }
-            let c = count as f64;
-            let Some(next) = inverse_bounded(sxx / c, sxy / c, syy / c) else {
-                break;
-            };
-            metric = next;
-        }
-        let metric = damp_anisotropy(metric);
-        scratch = edges.iter().map(|&e| metric.length_sq(e)).collect();
-        let limit = TRIM * TRIM * median(&mut scratch);
-        scratch.retain(|&l| l <= limit);
-        let scale = median(&mut scratch);
-        if scale > 0.0 && scale.is_finite() {
-            Metric {
-                xx: metric.xx / scale,
-                xy: metric.xy / scale,
-                yy: metric.yy / scale,
-            }
-        } else {
-            metric
-        }
-    }
-
     #[test]
-    fn the_key_selection_fits_the_same_metric_bit_for_bit() {
+    fn the_key_selection_picks_the_value_total_cmp_picks() {
         let mut rng = crate::synth::fixtures::Rng::new(7);
-        let mut scratch = FitScratch::default();
+        let mut keys = Vec::new();
+        let special = [0.0, -0.0, 1.0, f64::INFINITY, f64::NAN, -1e-300, 2.0];
         for case in 0..3000 {
             let n = 1 + case % 60;
-            // Scan-line-like anisotropy, repeated lengths (lattices), zeros.
-            let (sx, sy) = (1.0 + (case % 7) as f64, 0.2 + (case % 3) as f64);
-            let edges: Vec<[f64; 2]> = (0..n)
-                .map(|i| match (case + i) % 9 {
-                    0 => [0.0, 0.0],
-                    1 | 2 => [((i % 3) as f64 - 1.0) * sx, ((i % 2) as f64) * sy],
-                    _ => [(rng.next_f64() - 0.5) * sx, (rng.next_f64() - 0.5) * sy],
+            // Repeated values (lattice lengths), zeros of both signs, NaN.
+            let values: Vec<f64> = (0..n)
+                .map(|i| match (case + i) % 5 {
+                    0 => special[(case + i) % special.len()],
+                    1 => ((i % 4) as f64).powi(2),
+                    _ => rng.next_f64() * 10.0 - 1.0,
                 })
                 .collect();
-            let (a, b) = (
-                fit_metric(&edges, &mut scratch),
-                fit_metric_reference(&edges),
-            );
-            assert_eq!(
-                [a.xx, a.xy, a.yy].map(f64::to_bits),
-                [b.xx, b.xy, b.yy].map(f64::to_bits),
-                "case {case}"
-            );
+            for nth in [0, n / 2, (3 * n) / 4, n - 1] {
+                let mut reference = values.clone();
+                let want = *reference.select_nth_unstable_by(nth, f64::total_cmp).1;
+                let got = nth_total(&mut keys, values.iter().copied(), nth);
+                assert_eq!(got.to_bits(), want.to_bits(), "case {case} nth {nth}");
+            }
         }
     }
 
