@@ -190,6 +190,12 @@ impl Config {
             "must be between 1 and 1024",
         )?;
         check(
+            ch.moment_window <= 16,
+            "characterize.moment_window",
+            ch.moment_window,
+            "must be between 0 and 16",
+        )?;
+        check(
             ch.min_contour_points >= 1,
             "characterize.min_contour_points",
             ch.min_contour_points,
@@ -206,6 +212,7 @@ impl Config {
                 Some(ch.context_radius_factor),
             ),
             ("characterize.beta", Some(ch.beta)),
+            ("characterize.moment_depth_gate", ch.moment_depth_gate),
             (
                 "characterize.growth_radius_factor",
                 Some(ch.growth_radius_factor),

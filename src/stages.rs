@@ -80,15 +80,29 @@ pub fn detect_stage(
         Some(_) => None,
         None => index_boxes(&detection.holes, &view.points, config),
     };
+    // The reference path of an organized view keeps its pixel grid for what is
+    // measured over pixel windows (the window curvature), so that both paths
+    // measure the same.
+    let pixel_grid = view
+        .grid
+        .as_ref()
+        .filter(|_| mesh.projection == Projection::Pixel);
     let build_surface = || {
         let points = kept().map(|i| view.points[i]).collect();
-        match (grid, view.intrinsics, &boxes) {
+        let surface = match (grid, view.intrinsics, &boxes) {
             (Some(g), Some(k), _) => {
                 let pixels: Vec<[u32; 2]> = kept().map(|i| g.pixels[i]).collect();
-                Surface::organized(points, &pixels, g.width, g.height, k)
+                return Surface::organized(points, &pixels, g.width, g.height, k);
             }
             (_, _, Some(b)) => Surface::near(points, b.clone()),
             _ => Surface::new(points),
+        };
+        match (pixel_grid, view.intrinsics) {
+            (Some(g), Some(k)) => {
+                let pixels: Vec<[u32; 2]> = kept().map(|i| g.pixels[i]).collect();
+                surface.with_pixels(&pixels, g.width, g.height, k)
+            }
+            _ => surface,
         }
     };
     let build_domain = || {

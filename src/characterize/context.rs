@@ -7,7 +7,13 @@
 //! * PCA: the `pca_neighbours` nearest surface points (the point itself included),
 //!   covariance with `n - 1` (eq. 1), eigenvalues `l0 <= l1 <= l2`,
 //!   `c = l0 / (l0 + l1 + l2)` (eq. 3, read with the right indices), normal = the
-//!   eigenvector of `l0` turned toward the viewpoint.
+//!   eigenvector of `l0` turned toward the viewpoint. On organized views (a
+//!   surface with its pixel grid, [`Surface::has_pixels`], whichever index
+//!   answers its queries) `c` comes from the moments of the pixel
+//!   window of half-width `moment_window` around the point instead
+//!   ([`window_curvature`]): a different feature (the nearest points of a depth
+//!   map often lie on one depth terrace); the spacing and the growth
+//!   neighbourhoods below are the same either way.
 //! * Growth radius: `growth_radius_factor x` the median distance from a context
 //!   point to its nearest other surface point (a spacing measured on the surface,
 //!   available from the PCA query); the median contour spacing stands in when that
@@ -28,7 +34,7 @@ use std::collections::VecDeque;
 use nalgebra::{Matrix3, SymmetricEigen};
 
 use super::shape_index::{Frame, PatchShape, patch_shape};
-use super::{Params, Surface};
+use super::{Neighbour, Params, Surface};
 use crate::geom::{dist_sq, dot, norm};
 use crate::view::P3;
 
@@ -106,6 +112,122 @@ pub fn curvature(points: &[P3]) -> f64 {
     };
     let e = cov.symmetric_eigenvalues();
     variation(ascending([e[0], e[1], e[2]]))
+}
+
+/// The eigenvalues of the symmetric matrix `a` in closed form (the
+/// trigonometric solution of the characteristic cubic), in no particular
+/// order; the smallest to rounding (about `1e-16` times the largest) when it
+/// is a simple root, which is what [`variation`] needs.
+fn symmetric_eigenvalues_3(a: [[f64; 3]; 3]) -> [f64; 3] {
+    let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let dev = [a[0][0] - q, a[1][1] - q, a[2][2] - q];
+    let p2 = dev[0] * dev[0] + dev[1] * dev[1] + dev[2] * dev[2] + 2.0 * off;
+    if off == 0.0 || !p2.is_finite() || p2 <= 0.0 {
+        // Diagonal (or not finite).
+        return [a[0][0], a[1][1], a[2][2]];
+    }
+    let p = (p2 / 6.0).sqrt();
+    // B = (A - qI) / p; r = det(B) / 2, in [-1, 1] up to rounding.
+    let b = |r: usize, c: usize| if r == c { dev[r] / p } else { a[r][c] / p };
+    let det = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(1, 2))
+        - b(0, 1) * (b(0, 1) * b(2, 2) - b(1, 2) * b(0, 2))
+        + b(0, 2) * (b(0, 1) * b(1, 2) - b(1, 1) * b(0, 2));
+    let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let largest = q + 2.0 * p * phi.cos();
+    let mut smallest = q + 2.0 * p * (phi + std::f64::consts::TAU / 3.0).cos();
+    // The trigonometric form keeps only about half the digits of the smallest
+    // when the two larger nearly coincide (a flat, round window): polish it by
+    // Newton steps on det(A - l I), accurate to rounding at a simple root.
+    for _ in 0..2 {
+        let m = [a[0][0] - smallest, a[1][1] - smallest, a[2][2] - smallest];
+        let minors = [
+            m[1] * m[2] - a[1][2] * a[1][2],
+            m[0] * m[2] - a[0][2] * a[0][2],
+            m[0] * m[1] - a[0][1] * a[0][1],
+        ];
+        let f = m[0] * minors[0] - a[0][1] * (a[0][1] * m[2] - a[1][2] * a[0][2])
+            + a[0][2] * (a[0][1] * a[1][2] - m[1] * a[0][2]);
+        let df = -(minors[0] + minors[1] + minors[2]);
+        let next = smallest - f / df;
+        if df != 0.0 && next.is_finite() {
+            smallest = next;
+        }
+    }
+    [smallest, 3.0 * q - largest - smallest, largest]
+}
+
+/// The surface variation `c = l0 / (l0 + l1 + l2)` of the points on the pixel
+/// window of half-width `half_width` around surface point `i` (organized views;
+/// eq. 1-3 over the window's summed moments instead of the `k` nearest), only
+/// the pixels whose depth differs from point `i`'s by at most `depth_gate`
+/// times it when a gate is given. `None` when the surface has no pixel grid
+/// ([`Surface::has_pixels`]).
+///
+/// On a depth map the `k` nearest points of a point often lie on one depth
+/// terrace (the sensor quantizes depth), where their `c` is 0; the window
+/// spans the terraces around the point, as the surface does.
+///
+/// ```
+/// use lacuna::characterize::{context::window_curvature, Surface};
+/// use lacuna::view::Intrinsics;
+/// let k = Intrinsics::from_hfov(20, 20, 60.0);
+/// let (mut pts, mut px) = (Vec::new(), Vec::new());
+/// for v in 0..20 {
+///     for u in 0..20 {
+///         let z = 2.0 + 0.1 * ((u as f64 - 10.0).powi(2) + (v as f64 - 10.0).powi(2)) / 100.0;
+///         pts.push(k.unproject_planar(u as f64, v as f64, if u < 10 { 2.0 } else { z }));
+///         px.push([u, v]);
+///     }
+/// }
+/// let s = Surface::organized(pts, &px, 20, 20, k);
+/// let flat = window_curvature(&s, 5 * 20 + 3, 2, None).unwrap();
+/// let bent = window_curvature(&s, 5 * 20 + 16, 2, None).unwrap();
+/// assert!(flat < 1e-12 && bent > 1e-6);
+/// assert_eq!(window_curvature(&Surface::new(Vec::new()), 0, 2, None), None);
+/// ```
+pub fn window_curvature(
+    surface: &Surface,
+    i: usize,
+    half_width: usize,
+    depth_gate: Option<f64>,
+) -> Option<f64> {
+    let o = *surface.points.get(i)?;
+    let limit = depth_gate.map_or(f64::INFINITY, |g| g * o[2].abs());
+    // Moments about point i (small coordinates: no cancellation).
+    let (mut n, mut s, mut ss) = (0.0, [0.0; 3], [0.0; 6]);
+    let organized = surface.for_each_in_window(i, half_width, |j| {
+        let q = surface.points[j];
+        let d = [q[0] - o[0], q[1] - o[1], q[2] - o[2]];
+        if d[2].abs() > limit {
+            return;
+        }
+        n += 1.0;
+        for k in 0..3 {
+            s[k] += d[k];
+        }
+        ss[0] += d[0] * d[0];
+        ss[1] += d[0] * d[1];
+        ss[2] += d[0] * d[2];
+        ss[3] += d[1] * d[1];
+        ss[4] += d[1] * d[2];
+        ss[5] += d[2] * d[2];
+    });
+    if !organized {
+        return None;
+    }
+    if n < 2.0 {
+        return Some(0.0);
+    }
+    // n times the covariance: the scale cancels in c.
+    let m = |k: usize, a: usize, b: usize| ss[k] - s[a] * s[b] / n;
+    let (xy, xz, yz) = (m(1, 0, 1), m(2, 0, 2), m(4, 1, 2));
+    let cov = [
+        [m(0, 0, 0), xy, xz],
+        [xy, m(3, 1, 1), yz],
+        [xz, yz, m(5, 2, 2)],
+    ];
+    Some(variation(ascending(symmetric_eigenvalues_3(cov))))
 }
 
 /// PCA of `points` with covariance normalized by `n - 1` (eq. 1); the normal is
@@ -415,6 +537,118 @@ fn cluster_shape(
     }
 }
 
+/// The per-point measures of the context points that the region growing needs.
+struct Neighbourhoods {
+    /// Curvature `c` of each context point.
+    curvature: Vec<f64>,
+    /// Growth radius (scene units).
+    growth_radius: f64,
+    /// Growth neighbourhoods, as positions into the context points (ascending),
+    /// all in one list: those of point j are `flat[bounds[j]..bounds[j + 1]]`.
+    flat: Vec<u32>,
+    bounds: Vec<usize>,
+}
+
+/// The growth radius: `growth_radius_factor x` the median of `nn_dist` (the
+/// surface spacing), the contour spacing `spacing` standing in for 0.
+fn growth_radius(nn_dist: &mut [f64], spacing: f64, params: &Params) -> f64 {
+    let surface_spacing = median(nn_dist);
+    let base = if surface_spacing > 0.0 {
+        surface_spacing
+    } else {
+        spacing
+    };
+    params.growth_radius_factor * base
+}
+
+/// Appends one growth neighbourhood to `flat` and its end to `bounds`: those of
+/// `found` that are context points, as positions into them, ascending.
+fn push_neighbourhood<'a>(
+    flat: &mut Vec<u32>,
+    bounds: &mut Vec<usize>,
+    members: &Members,
+    found: impl Iterator<Item = &'a Neighbour>,
+) {
+    let first = flat.len();
+    flat.extend(found.filter_map(|n| members.rank(n.index).map(|j| j as u32)));
+    flat[first..].sort_unstable();
+    bounds.push(flat.len());
+}
+
+/// The curvature, growth radius and growth neighbourhoods of the context
+/// points `points` (`members` as a set).
+///
+/// * Scattered points (and any surface when `moment_window` is 0): curvature
+///   from the PCA of the `pca_neighbours` nearest, surface spacing from the
+///   second of them, growth neighbourhoods = those of them within the growth
+///   radius that are context points.
+/// * Surfaces with a pixel grid: curvature from the moments of the pixel
+///   window ([`window_curvature`]); the surface spacing and the growth
+///   neighbourhoods exactly as above (the nearest other point; the first
+///   `pca_neighbours` of the points within the growth radius, which are the
+///   `pca_neighbours` nearest within it), from two small queries instead of
+///   one of `pca_neighbours`.
+fn neighbourhoods(
+    surface: &Surface,
+    points: &[usize],
+    members: &Members,
+    spacing: f64,
+    params: &Params,
+) -> Neighbourhoods {
+    let k = params.pca_neighbours.max(1);
+    let windows = surface.has_pixels() && params.moment_window > 0;
+    let mut nn_dist = Vec::with_capacity(points.len());
+    let mut nbr_pts = Vec::with_capacity(k);
+    let mut nbrs = Vec::with_capacity(k);
+    // Without windows, the k nearest of every context point, flat: those of
+    // point j are `knn[start[j]..start[j + 1]]`.
+    let mut knn = Vec::with_capacity(if windows { 0 } else { points.len() * k });
+    let mut start = vec![0];
+    let curvature: Vec<f64> = points
+        .iter()
+        .map(|&i| {
+            let p = surface.points[i];
+            surface.nearest_into(p, if windows { 2.min(k) } else { k }, &mut nbrs);
+            if let Some(second) = nbrs.get(1) {
+                nn_dist.push(second.distance_sq.sqrt());
+            }
+            if windows {
+                let (w, gate) = (params.moment_window, params.moment_depth_gate);
+                return window_curvature(surface, i, w, gate).unwrap_or(0.0);
+            }
+            nbr_pts.clear();
+            nbr_pts.extend(nbrs.iter().map(|n| surface.points[n.index]));
+            knn.extend_from_slice(&nbrs);
+            start.push(knn.len());
+            curvature(&nbr_pts)
+        })
+        .collect();
+    let growth_radius = growth_radius(&mut nn_dist, spacing, params);
+    let growth_radius_sq = growth_radius * growth_radius;
+    let mut flat: Vec<u32> = Vec::with_capacity(points.len() * 13);
+    let mut bounds = Vec::with_capacity(points.len() + 1);
+    bounds.push(0);
+    if windows {
+        for &i in points {
+            surface.nearest_within_into(surface.points[i], k, growth_radius, &mut nbrs);
+            push_neighbourhood(&mut flat, &mut bounds, members, nbrs.iter());
+        }
+    } else {
+        for r in start.windows(2) {
+            let within = knn[r[0]..r[1]]
+                .iter()
+                .filter(|n| n.distance_sq <= growth_radius_sq);
+            push_neighbourhood(&mut flat, &mut bounds, members, within);
+        }
+    }
+    Neighbourhoods {
+        curvature,
+        growth_radius,
+        flat,
+        bounds,
+    }
+}
+
 /// The whole context analysis of one contour (steps 1-5).
 ///
 /// ```
@@ -450,56 +684,12 @@ pub fn analyze_context(
             ..ContextAnalysis::default()
         };
     }
-    let k = params.pca_neighbours.max(1);
-    let mut nn_dist = Vec::with_capacity(points.len());
-    let mut nbr_pts = Vec::with_capacity(k);
-    let mut nbrs = Vec::with_capacity(k);
-    // The k nearest of every context point, flat: those of point j are
-    // `knn[start[j]..start[j + 1]]`.
-    let mut knn = Vec::with_capacity(points.len() * k);
-    let mut start = Vec::with_capacity(points.len() + 1);
-    start.push(0);
-    let curvature: Vec<f64> = points
-        .iter()
-        .map(|&i| {
-            let p = surface.points[i];
-            surface.nearest_into(p, k, &mut nbrs);
-            if let Some(second) = nbrs.get(1) {
-                nn_dist.push(second.distance_sq.sqrt());
-            }
-            nbr_pts.clear();
-            nbr_pts.extend(nbrs.iter().map(|n| surface.points[n.index]));
-            knn.extend_from_slice(&nbrs);
-            start.push(knn.len());
-            curvature(&nbr_pts)
-        })
-        .collect();
-    let surface_spacing = median(&mut nn_dist);
-    let base = if surface_spacing > 0.0 {
-        surface_spacing
-    } else {
-        spacing
-    };
-    let growth_radius = params.growth_radius_factor * base;
-    let growth_radius_sq = growth_radius * growth_radius;
-    // Growth neighbourhoods: PCA neighbours within the growth radius that are
-    // context points, as positions into `points` (ascending surface index), all
-    // in one flat list: those of point j are `flat[bounds[j]..bounds[j + 1]]`.
-    let mut flat: Vec<u32> = Vec::with_capacity(knn.len());
-    let mut bounds = Vec::with_capacity(points.len() + 1);
-    bounds.push(0);
-    for r in start.windows(2) {
-        let first = flat.len();
-        flat.extend(
-            knn[r[0]..r[1]]
-                .iter()
-                .filter(|n| n.distance_sq <= growth_radius_sq)
-                .filter_map(|n| members.rank(n.index).map(|j| j as u32)),
-        );
-        flat[first..].sort_unstable();
-        bounds.push(flat.len());
-    }
-    drop(knn);
+    let Neighbourhoods {
+        curvature,
+        growth_radius,
+        flat,
+        bounds,
+    } = neighbourhoods(surface, &points, &members, spacing, params);
     let neighbours: Vec<&[u32]> = bounds.windows(2).map(|r| &flat[r[0]..r[1]]).collect();
     let groups = grow_regions(&points, &neighbours, &curvature, params.beta);
     let curvature_of = |i: usize| members.rank(i).map_or(0.0, |j| curvature[j]);
@@ -546,5 +736,167 @@ mod context_points_tests {
             .collect();
         assert!(brute.len() > 100);
         assert_eq!(context_points(&contour, &s, r), brute);
+    }
+}
+
+#[cfg(test)]
+mod window_tests {
+    use super::*;
+    use crate::synth::fixtures::Rng;
+    use crate::view::Intrinsics;
+
+    /// An organized view of a bumpy surface with depth terraces and missing
+    /// pixels (`w` x `h`, every fifth pixel missing on average).
+    fn organized(seed: u64, w: u32, h: u32) -> (Surface, Vec<usize>) {
+        let k = Intrinsics::from_hfov(w, h, 60.0);
+        let mut rng = Rng::new(seed);
+        let quantize = seed.is_multiple_of(2);
+        let (px, pts): (Vec<[u32; 2]>, Vec<P3>) = (0..w * h)
+            .map(|i| [i % w, i / w])
+            .filter(|_| rng.next_f64() >= 0.2)
+            .map(|[u, v]| {
+                let z = 2.0 + 0.3 * (u as f64 / 7.0).sin() * (v as f64 / 5.0).cos();
+                // Quantized like a depth sensor, on some seeds.
+                let z = if quantize {
+                    (z * 200.0).round() / 200.0
+                } else {
+                    z
+                };
+                ([u, v], k.unproject_planar(u as f64, v as f64, z))
+            })
+            .unzip();
+        let n = pts.len();
+        let s = Surface::organized(pts, &px, w, h, k);
+        assert!(s.has_pixels());
+        // Context points: a band of pixels.
+        let points: Vec<usize> = (0..n).filter(|i| i % 3 != 0).collect();
+        (s, points)
+    }
+
+    #[test]
+    fn closed_form_eigenvalues_match_nalgebra() {
+        let mut rng = Rng::new(3);
+        for t in 0..2000 {
+            let scale = 10f64.powi(t % 7 - 4);
+            let pts: Vec<P3> = (0..5 + t % 20)
+                .map(|_| {
+                    [
+                        scale * rng.next_f64(),
+                        scale * rng.next_f64(),
+                        scale * 0.01 * (t % 3) as f64 * rng.next_f64(),
+                    ]
+                })
+                .collect();
+            let (_, cov) = covariance(&pts).unwrap();
+            let a = [0, 1, 2].map(|r| [0, 1, 2].map(|c| cov[(r, c)]));
+            let mut mine = symmetric_eigenvalues_3(a);
+            mine.sort_by(f64::total_cmp);
+            let e = cov.symmetric_eigenvalues();
+            let mut theirs = [e[0], e[1], e[2]];
+            theirs.sort_by(f64::total_cmp);
+            for (x, y) in mine.iter().zip(theirs) {
+                assert!(
+                    (x - y).abs() <= 1e-12 * theirs[2].abs(),
+                    "{t}: {mine:?} {theirs:?}"
+                );
+            }
+        }
+        // Degenerate: diagonal, identity, zero.
+        assert_eq!(
+            symmetric_eigenvalues_3([[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]),
+            [2.0, 1.0, 3.0]
+        );
+        assert_eq!(symmetric_eigenvalues_3([[0.0; 3]; 3]), [0.0; 3]);
+    }
+
+    #[test]
+    fn window_curvature_is_the_pca_of_the_window() {
+        for seed in 0..4 {
+            let (s, points) = organized(seed, 40, 30);
+            for &i in points.iter().step_by(5) {
+                for (w, gate) in [(1, None), (2, None), (2, Some(0.01)), (3, Some(0.003))] {
+                    let o = s.points[i];
+                    let mut pts = Vec::new();
+                    assert!(s.for_each_in_window(i, w, |j| {
+                        let q = s.points[j];
+                        if gate.is_none_or(|g: f64| (q[2] - o[2]).abs() <= g * o[2]) {
+                            pts.push(q);
+                        }
+                    }));
+                    let want = curvature(&pts);
+                    let got = window_curvature(&s, i, w, gate).unwrap();
+                    assert!((got - want).abs() < 1e-9, "{seed} {i} {w}: {got} vs {want}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn windows_give_the_spacing_and_growth_neighbourhoods_of_the_nearest() {
+        for seed in 0..6 {
+            let (s, points) = organized(seed, 48, 36);
+            let mut members = Members::new(s.len());
+            for &i in &points {
+                members.insert(i);
+            }
+            assert_eq!(members.finish(), points);
+            for factor in [1.0, 2.0, 3.5] {
+                let params = Params {
+                    growth_radius_factor: factor,
+                    ..Params::default()
+                };
+                let a = neighbourhoods(&s, &points, &members, 0.01, &params);
+                let pca = Params {
+                    moment_window: 0,
+                    ..params.clone()
+                };
+                let b = neighbourhoods(&s, &points, &members, 0.01, &pca);
+                assert_eq!(a.growth_radius, b.growth_radius);
+                assert_eq!(a.bounds, b.bounds, "seed {seed} factor {factor}");
+                assert_eq!(a.flat, b.flat);
+                assert!(a.flat.len() > points.len());
+                assert_ne!(a.curvature, b.curvature);
+            }
+        }
+    }
+
+    #[test]
+    fn a_k_d_tree_with_the_pixel_grid_measures_as_the_pixel_windows() {
+        for seed in 0..3 {
+            let (s, points) = organized(seed, 40, 30);
+            let k = Intrinsics::from_hfov(40, 30, 60.0);
+            let px: Vec<[u32; 2]> = s
+                .points
+                .iter()
+                .map(|p| {
+                    let u = (k.fx * p[0] / p[2] + k.cx).round() as u32;
+                    [u, (k.fy * p[1] / p[2] + k.cy).round() as u32]
+                })
+                .collect();
+            let tree = Surface::new(s.points.clone()).with_pixels(&px, 40, 30, k);
+            assert!(tree.has_pixels() && format!("{tree:?}").contains("k-d tree"));
+            let contour: Vec<P3> = points[300..380].iter().map(|&i| s.points[i]).collect();
+            let a = analyze_context(&contour, &s, [0.0; 3], &Params::default());
+            assert!(!a.clusters.is_empty() && a.points.len() > 100, "{seed}");
+            assert_eq!(
+                a,
+                analyze_context(&contour, &tree, [0.0; 3], &Params::default())
+            );
+        }
+    }
+
+    #[test]
+    fn a_zero_moment_window_takes_the_nearest() {
+        let (s, points) = organized(1, 40, 30);
+        let contour: Vec<P3> = points[200..260].iter().map(|&i| s.points[i]).collect();
+        let pca = Params {
+            moment_window: 0,
+            ..Params::default()
+        };
+        let tree = Surface::new(s.points.clone());
+        assert_eq!(
+            analyze_context(&contour, &s, [0.0; 3], &pca),
+            analyze_context(&contour, &tree, [0.0; 3], &Params::default())
+        );
     }
 }

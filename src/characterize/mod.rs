@@ -63,6 +63,17 @@ pub struct Params {
     pub context_radius_factor: f64,
     /// Neighbours `k` of the per-point PCA, the point itself included (default 16).
     pub pca_neighbours: usize,
+    /// Organized views: half-width of the pixel window whose moments give each
+    /// context point's curvature `c` (default 2: 5x5 pixels, chosen with the
+    /// depth gate on the validation seeds and the 7-Scenes training frames,
+    /// docs/BENCHMARK.md);
+    /// 0 takes the `pca_neighbours` nearest instead, as on scattered points.
+    pub moment_window: usize,
+    /// Organized views: a window pixel enters the moments only when its depth
+    /// differs from the context point's by at most this fraction of it
+    /// (default 0.02: a window across a depth step measures the step, not the
+    /// surface; `None`: every valid pixel of the window).
+    pub moment_depth_gate: Option<f64>,
     /// Region growing: a candidate joins a cluster while the variance of the PCA
     /// curvature `c` over the cluster stays below this (default 1e-2, chosen on
     /// the labeled benchmark, docs/BENCHMARK.md: `c` lies in [0, 1/3], and on
@@ -104,6 +115,8 @@ impl Default for Params {
             standardize: Standardize::Rank,
             context_radius_factor: 8.0,
             pca_neighbours: 16,
+            moment_window: 2,
+            moment_depth_gate: Some(0.02),
             beta: 1e-2,
             growth_radius_factor: 2.0,
             flatness_tolerance: 0.05,

@@ -320,6 +320,40 @@ pub struct Surface {
     /// Kept-surface points, in the input's frame (non-finite points are dropped).
     pub points: Vec<P3>,
     index: Index,
+    /// The pixel grid of an organized view indexed by a k-d tree
+    /// ([`Surface::with_pixels`]: the reference path), for the pixel windows of
+    /// [`Surface::for_each_in_window`]; `None` otherwise (a pixel-window index
+    /// holds its own).
+    grid: Option<Box<(PixelMap, Pinhole)>>,
+}
+
+/// The pixel map and camera of `points` on their `pixels`, or `None` when they
+/// do not fit the pinhole model (a point off its pixel's ray, behind the
+/// camera or non-finite, two points on one pixel).
+fn pixel_grid(
+    points: &[P3],
+    pixels: &[[u32; 2]],
+    width: u32,
+    height: u32,
+    k: Intrinsics,
+) -> Option<(PixelMap, Pinhole)> {
+    let camera = Pinhole {
+        k,
+        f_max: k.fx.abs().max(k.fy.abs()),
+    };
+    let on_ray = |p: &P3, &[u, v]: &[u32; 2]| {
+        p.iter().all(|c| c.is_finite())
+            && camera.project(p).is_some_and(|[pu, pv]| {
+                (pu - u as f64).abs() <= RAY_TOLERANCE && (pv - v as f64).abs() <= RAY_TOLERANCE
+            })
+    };
+    let fits = points.len() == pixels.len()
+        && k.fx > 0.0
+        && k.fy > 0.0
+        && points.iter().zip(pixels).all(|(p, px)| on_ray(p, px));
+    PixelMap::new(width, height, pixels)
+        .filter(|_| fits)
+        .map(|map| (map, camera))
 }
 
 impl std::fmt::Debug for Surface {
@@ -359,6 +393,7 @@ impl Surface {
         Surface {
             index: Index::Tree(Tree::new(&points)),
             points,
+            grid: None,
         }
     }
 
@@ -396,6 +431,7 @@ impl Surface {
                 full: OnceLock::new(),
             },
             points,
+            grid: None,
         }
     }
 
@@ -434,35 +470,102 @@ impl Surface {
         height: u32,
         k: Intrinsics,
     ) -> Surface {
-        let camera = Pinhole {
-            k,
-            f_max: k.fx.abs().max(k.fy.abs()),
-        };
-        let on_ray = |p: &P3, &[u, v]: &[u32; 2]| {
-            p.iter().all(|c| c.is_finite())
-                && camera.project(p).is_some_and(|[pu, pv]| {
-                    (pu - u as f64).abs() <= RAY_TOLERANCE && (pv - v as f64).abs() <= RAY_TOLERANCE
-                })
-        };
-        let fits = points.len() == pixels.len()
-            && k.fx > 0.0
-            && k.fy > 0.0
-            && points.iter().zip(pixels).all(|(p, px)| on_ray(p, px));
-        match PixelMap::new(width, height, pixels).filter(|_| fits) {
-            Some(map) => Surface {
+        match pixel_grid(&points, pixels, width, height, k) {
+            Some((map, camera)) => Surface {
                 points,
                 index: Index::Pixels {
                     map,
                     camera,
                     full: OnceLock::new(),
                 },
+                grid: None,
             },
             None => Surface::new(points),
         }
     }
 
+    /// This surface with the pixel grid of its points (`pixels[i]` of
+    /// `points[i]`, as for [`Surface::organized`]) for
+    /// [`Surface::for_each_in_window`], its index unchanged: the reference path
+    /// of organized views (k-d trees), so that what is measured over pixel
+    /// windows ([`super::context::window_curvature`]) is the same whichever
+    /// index answers the neighbourhood queries. Unchanged when the points do
+    /// not fit the pinhole model (see [`Surface::organized`]).
+    ///
+    /// ```
+    /// use lacuna::characterize::Surface;
+    /// use lacuna::view::Intrinsics;
+    /// let k = Intrinsics::from_hfov(4, 3, 60.0);
+    /// let px: Vec<[u32; 2]> = (0..12).map(|i| [i % 4, i / 4]).collect();
+    /// let pts = px.iter().map(|&[u, v]| k.unproject_planar(u as f64, v as f64, 2.0)).collect();
+    /// let s = Surface::new(pts).with_pixels(&px, 4, 3, k);
+    /// assert!(format!("{s:?}").contains("k-d tree") && s.has_pixels());
+    /// ```
+    pub fn with_pixels(
+        mut self,
+        pixels: &[[u32; 2]],
+        width: u32,
+        height: u32,
+        k: Intrinsics,
+    ) -> Surface {
+        if !matches!(self.index, Index::Pixels { .. }) {
+            self.grid = pixel_grid(&self.points, pixels, width, height, k).map(Box::new);
+        }
+        self
+    }
+
     fn full<'a>(&'a self, full: &'a OnceLock<Tree<3>>) -> &'a Tree<3> {
         full.get_or_init(|| Tree::new(&self.points))
+    }
+
+    /// Whether the surface knows the pixel grid of its points
+    /// ([`Surface::organized`], [`Surface::with_pixels`]): then
+    /// [`Surface::for_each_in_window`] answers.
+    pub fn has_pixels(&self) -> bool {
+        self.windows().is_some()
+    }
+
+    /// The pixel map and camera, from the index or [`Surface::with_pixels`].
+    fn windows(&self) -> Option<(&PixelMap, &Pinhole)> {
+        match (&self.index, &self.grid) {
+            (Index::Pixels { map, camera, .. }, _) => Some((map, camera)),
+            (_, Some(g)) => Some((&g.0, &g.1)),
+            _ => None,
+        }
+    }
+
+    /// Calls `f` with every point on the pixels of the window of half-width
+    /// `half_width` around point `i`'s own pixel (point `i` included), row by
+    /// row, clipped to the grid; `false`, and no call, when the surface has no
+    /// pixel grid ([`Surface::has_pixels`]) or `i` is out of range. The pixel of a point is its projection
+    /// rounded ([`Surface::organized`] keeps only points on their pixels' rays).
+    ///
+    /// ```
+    /// use lacuna::characterize::Surface;
+    /// use lacuna::view::Intrinsics;
+    /// let k = Intrinsics::from_hfov(8, 6, 60.0);
+    /// let (mut pts, mut px) = (Vec::new(), Vec::new());
+    /// for v in 0..6 {
+    ///     for u in 0..8 {
+    ///         pts.push(k.unproject_planar(u as f64, v as f64, 2.0));
+    ///         px.push([u, v]);
+    ///     }
+    /// }
+    /// let s = Surface::organized(pts, &px, 8, 6, k);
+    /// let mut seen = Vec::new();
+    /// assert!(s.for_each_in_window(0, 1, |i| seen.push(i)));
+    /// assert_eq!(seen, vec![0, 1, 8, 9]); // clipped at the corner
+    /// ```
+    pub fn for_each_in_window(&self, i: usize, half_width: usize, f: impl FnMut(usize)) -> bool {
+        let (Some((map, camera)), Some(p)) = (self.windows(), self.points.get(i)) else {
+            return false;
+        };
+        let Some([pu, pv]) = camera.project(p) else {
+            return false;
+        };
+        let (cu, cv, w) = (pu.round() as i64, pv.round() as i64, half_width as i64);
+        map.each_in(cu - w, cu + w, cv - w, cv + w, f);
+        true
     }
 
     /// Number of points.
@@ -522,6 +625,33 @@ impl Surface {
                 });
             }
         }
+    }
+
+    /// The first `k` of the points within `radius` of `p` (inclusive), nearest
+    /// first, the lower index first among equally near ones, into `out`
+    /// (cleared first): the same as [`Surface::nearest`] with `k` and then the
+    /// ones within `radius`, from one radius query.
+    ///
+    /// ```
+    /// use lacuna::characterize::Surface;
+    /// let pts: Vec<[f64; 3]> = (0..10).map(|i| [i as f64, 0.0, 0.0]).collect();
+    /// let s = Surface::new(pts);
+    /// let mut out = Vec::new();
+    /// s.nearest_within_into([4.0, 0.0, 0.0], 2, 1.5, &mut out);
+    /// assert_eq!(out.iter().map(|n| n.index).collect::<Vec<_>>(), vec![4, 3]);
+    /// ```
+    pub fn nearest_within_into(&self, p: P3, k: usize, radius: f64, out: &mut Vec<Neighbour>) {
+        out.clear();
+        if k == 0 {
+            return;
+        }
+        self.for_each_within(p, radius, |index| {
+            out.push(Neighbour {
+                index,
+                distance_sq: dist_sq(&self.points[index], &p),
+            })
+        });
+        first_k(out, k);
     }
 
     /// The `k` nearest points to `p`, nearest first; among points at the same
