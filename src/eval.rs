@@ -76,6 +76,100 @@ pub struct LabeledScene {
     pub labels: Labels,
     /// Region id per pixel, row-major.
     pub image: Vec<u32>,
+    /// The artifact regions seen through a gap ([`see_through_regions`]; empty
+    /// without the scene's `true_depth/` file).
+    pub see_through: std::collections::BTreeSet<u32>,
+}
+
+/// An artifact region is **seen through a gap** when at least this share of its
+/// pixels' true surface lies behind its rim's far side ([`SEE_THROUGH_MARGIN`]).
+pub const SEE_THROUGH_SHARE: f64 = 0.3;
+
+/// "Behind the rim's far side": farther than the 90th percentile of the true
+/// depths of the surface pixels around the region by this share of that depth
+/// (the evidence's free-space margin, 5 %).
+pub const SEE_THROUGH_MARGIN: f64 = 0.05;
+
+/// The artifact regions (not on the border) whose lost surface lies behind
+/// their whole rim: at least [`SEE_THROUGH_SHARE`] of their pixels have a true
+/// depth (`true_depth`, row-major, the surface behind every shadow and
+/// dropout) beyond the 90th percentile of the true depths of the surface
+/// pixels (region id 0) 4-adjacent to the region, by [`SEE_THROUGH_MARGIN`].
+/// Such a region is a dropout on a far surface seen through a gap between
+/// nearer objects (the floor between two legs and under a seat): lost data by
+/// its cause, free space by the cross-view evidence's definition (rays pass
+/// through the surface the rim spans and end clearly behind it), so the
+/// evidence's agreement scores it apart ([`EvidenceAgreement::see_through`]).
+pub fn see_through_regions(
+    labels: &Labels,
+    image: &[u32],
+    true_depth: &[f64],
+) -> std::collections::BTreeSet<u32> {
+    let (w, h) = (labels.width as usize, labels.height as usize);
+    let mut pixels: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
+    for (i, &id) in image.iter().enumerate() {
+        if id > 0 {
+            pixels.entry(id).or_default().push(i);
+        }
+    }
+    let mut out = std::collections::BTreeSet::new();
+    for r in &labels.regions {
+        if r.label != "artifact" || r.border {
+            continue;
+        }
+        let Some(px) = pixels.get(&r.id) else {
+            continue;
+        };
+        let mut rim = Vec::new();
+        for &i in px {
+            let (u, v) = (i % w, i / w);
+            let around = [
+                (u > 0).then(|| i - 1),
+                (u + 1 < w).then(|| i + 1),
+                (v > 0).then(|| i - w),
+                (v + 1 < h).then(|| i + w),
+            ];
+            for j in around.into_iter().flatten() {
+                if image[j] == 0 && true_depth[j].is_finite() {
+                    rim.push(j);
+                }
+            }
+        }
+        rim.sort_unstable();
+        rim.dedup();
+        let mut depths: Vec<f64> = rim.iter().map(|&j| true_depth[j]).collect();
+        if depths.is_empty() {
+            continue;
+        }
+        depths.sort_by(f64::total_cmp);
+        let far = depths[((depths.len() - 1) as f64 * 0.9).round() as usize];
+        let behind = px
+            .iter()
+            .filter(|&&i| true_depth[i] > far * (1.0 + SEE_THROUGH_MARGIN))
+            .count();
+        if behind as f64 >= SEE_THROUGH_SHARE * px.len() as f64 {
+            out.insert(r.id);
+        }
+    }
+    out
+}
+
+/// The true depth of a scene (`DIR/true_depth/NAME.exr` beside its labels),
+/// per pixel (NaN where no surface), if the file is there.
+fn true_depth(labels_path: &Path, labels: &Labels) -> Option<Vec<f64>> {
+    let path = labels_path
+        .with_file_name(crate::synth::TRUE_DEPTH_DIR)
+        .join(&labels.files.exr);
+    if !path.is_file() {
+        return None;
+    }
+    let views = crate::io::read_views(
+        &crate::io::Input::Path(path),
+        &crate::io::ReadParams::default(),
+    )
+    .ok()?;
+    let map = crate::evidence::camera::DepthMap::from_view(views.first()?)?;
+    ((map.width, map.height) == (labels.width, labels.height)).then_some(map.depth)
 }
 
 impl LabeledScene {
@@ -133,6 +227,10 @@ pub struct MatchedHole {
     /// `opening` or `none`; null without evidence.
     #[serde(default)]
     pub verdict: Option<String>,
+    /// The matched region is an artifact seen through a gap
+    /// ([`see_through_regions`]).
+    #[serde(default)]
+    pub see_through: bool,
 }
 
 /// The cross-view evidence's verdicts against the labels (reports of `detect
@@ -153,6 +251,11 @@ pub struct EvidenceAgreement {
     pub artifacts: [usize; 3],
     /// Openings whose verdict is `artifact`, `opening`, `none`.
     pub openings: [usize; 3],
+    /// Artifacts seen through a gap ([`see_through_regions`]) whose verdict is
+    /// `artifact`, `opening`, `none`: the truth is ill-defined for the
+    /// evidence, so they are scored apart, in none of the counts above.
+    #[serde(default)]
+    pub see_through: [usize; 3],
 }
 
 impl EvidenceAgreement {
@@ -172,6 +275,10 @@ impl EvidenceAgreement {
                 "opening" => 1,
                 _ => 2,
             };
+            if h.see_through {
+                e.see_through[slot] += 1;
+                continue;
+            }
             let row = if label == "artifact" {
                 &mut e.artifacts
             } else {
@@ -184,8 +291,8 @@ impl EvidenceAgreement {
                 e.agree += (verdict == label) as usize;
             }
         }
-        (e.holes > 0).then(|| {
-            e.decisive_share = e.decisive as f64 / e.holes as f64;
+        (e.holes + e.see_through.iter().sum::<usize>() > 0).then(|| {
+            e.decisive_share = e.decisive as f64 / e.holes.max(1) as f64;
             e.agreement = (e.decisive > 0).then(|| e.agree as f64 / e.decisive as f64);
             e
         })
@@ -391,7 +498,17 @@ pub fn load_scenes(dir: &Path) -> Result<BTreeMap<String, LabeledScene>, EvalErr
         if (w, h) != (labels.width, labels.height) {
             return Err(file_err(&img_path, "size differs from the labels file"));
         }
-        out.insert(labels.scene.clone(), LabeledScene { labels, image });
+        let see_through = true_depth(&p, &labels)
+            .map(|d| see_through_regions(&labels, &image, &d))
+            .unwrap_or_default();
+        out.insert(
+            labels.scene.clone(),
+            LabeledScene {
+                labels,
+                image,
+                see_through,
+            },
+        );
     }
     if out.is_empty() {
         return Err(EvalError::Empty(format!(
@@ -600,6 +717,7 @@ fn matched_hole(
         border: false,
         fragment: false,
         bordered: Vec::new(),
+        see_through: false,
         verdict: h
             .pointer("/evidence/verdict")
             .and_then(|v| v.as_str())
@@ -688,6 +806,7 @@ pub fn match_reports(
                     label: region.map(|r| r.label.clone()),
                     cause: region.map(|r| r.cause.clone()),
                     border: region.is_some_and(|r| r.border),
+                    see_through: m.is_some_and(|(id, _)| scene.see_through.contains(&id)),
                     bordered: votes
                         .iter()
                         .filter(|v| *v.1 >= MIN_VOTES)
@@ -1172,7 +1291,7 @@ pub fn render_table(r: &EvalResult) -> String {
         }
         if let Some(e) = &f.evidence {
             s += &format!(
-                "evidence: {} holes, {} decisive ({:.3}), {} agree with the labels ({}); artifacts -> artifact/opening/none {}/{}/{}, openings {}/{}/{}\n",
+                "evidence: {} holes, {} decisive ({:.3}), {} agree with the labels ({}); artifacts -> artifact/opening/none {}/{}/{}, openings {}/{}/{}; artifacts seen through a gap, apart: {}/{}/{}\n",
                 e.holes,
                 e.decisive,
                 e.decisive_share,
@@ -1183,7 +1302,10 @@ pub fn render_table(r: &EvalResult) -> String {
                 e.artifacts[2],
                 e.openings[0],
                 e.openings[1],
-                e.openings[2]
+                e.openings[2],
+                e.see_through[0],
+                e.see_through[1],
+                e.see_through[2]
             );
         }
         s += &format!(

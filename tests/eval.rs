@@ -55,6 +55,7 @@ fn scene(regions: &[(&str, &str, [u32; 3], bool)]) -> LabeledScene {
             regions: out,
         },
         image,
+        see_through: Default::default(),
     }
 }
 
@@ -293,4 +294,38 @@ fn synth_detect_eval_calibrate_end_to_end() {
         ]);
         assert!(String::from_utf8_lossy(&out.stdout).contains("ROC AUC"));
     }
+}
+
+#[test]
+fn artifacts_whose_lost_surface_lies_behind_their_whole_rim_are_seen_through_a_gap() {
+    use lacuna::eval::see_through_regions;
+    // Region 1: a dropout on the floor seen between nearer objects (rim at
+    // 2 m, the floor inside 3 m away). Region 2: a shadow on a wall beside
+    // an object (rim 1 m left, 2 m right; the wall inside at 2 m). Region 3:
+    // an opening with the background far behind: openings are never apart.
+    let sc = scene(&[
+        ("artifact", "grazing", [2, 2, 6], false),
+        ("artifact", "shadow", [12, 2, 6], false),
+        ("opening", "plate_opening", [22, 2, 6], false),
+    ]);
+    let depth: Vec<f64> = (0..W * H)
+        .map(|i| {
+            let (u, v) = (i % W, i / W);
+            match sc.image[i as usize] {
+                1 | 3 => 3.0,
+                2 => 2.0,
+                _ if (10..=14).contains(&u) && v < 10 => 1.0,
+                _ => 2.0,
+            }
+        })
+        .collect();
+    let st = see_through_regions(&sc.labels, &sc.image, &depth);
+    assert_eq!(st.into_iter().collect::<Vec<_>>(), vec![1]);
+    // The floor only just behind the rim (by less than the margin): not apart.
+    let near: Vec<f64> = depth
+        .iter()
+        .zip(&sc.image)
+        .map(|(&d, &id)| if id == 1 { 2.05 } else { d })
+        .collect();
+    assert!(see_through_regions(&sc.labels, &sc.image, &near).is_empty());
 }
