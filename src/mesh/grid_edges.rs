@@ -55,22 +55,35 @@ pub fn grid_spacing(view: &RangeView, mesh: &TriMesh, k: usize) -> Option<Vec<f6
         }
         at[v * w + u] = i as u32;
     }
-    let valid = |u: usize, v: usize| at[v * w + u] != NONE;
     // Pixels with fewer than k valid 4-neighbours: their h needs the mesh.
-    let mut rim = vec![false; grid.pixels.len()];
-    let mut any_rim = false;
-    for (i, &[u, v]) in grid.pixels.iter().enumerate() {
-        let (u, v) = (u as usize, v as usize);
-        let around = usize::from(u > 0 && valid(u - 1, v))
-            + usize::from(u + 1 < w && valid(u + 1, v))
-            + usize::from(v > 0 && valid(u, v - 1))
-            + usize::from(v + 1 < h && valid(u, v + 1));
-        if around < k {
-            rim[i] = true;
-            any_rim = true;
+    // Counted row by row: each valid pixel adds one to its valid neighbours.
+    let mut around = vec![0u8; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            if at[y * w + x] == NONE {
+                continue;
+            }
+            if x > 0 {
+                around[y * w + x - 1] += 1;
+            }
+            if x + 1 < w {
+                around[y * w + x + 1] += 1;
+            }
+            if y > 0 {
+                around[(y - 1) * w + x] += 1;
+            }
+            if y + 1 < h {
+                around[(y + 1) * w + x] += 1;
+            }
         }
     }
-    drop(at);
+    let rim: Vec<bool> = grid
+        .pixels
+        .iter()
+        .map(|&[u, v]| usize::from(around[v as usize * w + u as usize]) < k)
+        .collect();
+    let any_rim = rim.contains(&true);
+    drop((at, around));
     let mut spacing = vec![1.0; grid.pixels.len()];
     if !any_rim {
         return Some(spacing);
@@ -86,7 +99,7 @@ pub fn grid_spacing(view: &RangeView, mesh: &TriMesh, k: usize) -> Option<Vec<f6
         seen.push(0);
     }
     for (t, tri) in mesh.triangles.iter().enumerate() {
-        if !tri.iter().any(|&v| rim[v as usize]) {
+        if !(rim[tri[0] as usize] | rim[tri[1] as usize] | rim[tri[2] as usize]) {
             continue;
         }
         for e in 0..3 {
