@@ -235,6 +235,11 @@ pub enum FillMode {
     Membrane,
     /// From the far layer of the rim: a shadow beside a depth step.
     FarSide,
+    /// The rim lies on two layers but no shadow lies between them (the
+    /// surface continues across, or the near layer does not stand in front of
+    /// the far one's plane): each layer's own surface, continued to the
+    /// pixels nearer its rim than the other's.
+    TwoSided,
     /// Not filled: the rim along the outer contour is one layer and the
     /// surface measured inside (islands) lies farther behind it, a see-through
     /// gap (an opening, whatever its class).

@@ -17,7 +17,11 @@
 //! acquisition cue `continuity` says the surface does not continue across the
 //! hole (below [`CONTINUITY`], or not measured), the hole is a shadow beside a
 //! depth step: the surface seen there is the far one, so only the far layer
-//! counts ([`Mode::FarSide`]). Otherwise the hole is a dropout in a continuous
+//! counts ([`Mode::FarSide`]). A rim on two layers that is not a shadow (the
+//! surface continues, or the near layer does not stand in front of the far
+//! layer's plane: a band across a depth gradient) is filled from both sides,
+//! each pixel from the layer whose rim is nearer, with that layer's own plane
+//! ([`Mode::TwoSided`]). Otherwise the hole is a dropout in a continuous
 //! surface and its whole rim counts ([`Mode::Membrane`]). A surface is fitted
 //! (least squares, in `q`) to the ring pixels that count: a quadric for a
 //! dropout, which the rim surrounds (the context surface's curvature), a plane
@@ -588,9 +592,23 @@ fn fill_region(
     if region.guard && region.loops.len() > 1 && sees_through(&ring, &region.loops[..1], w, h) {
         return (Mode::SeeThrough, Vec::new());
     }
-    let split = layer_split(&ring)
+    let layers = layer_split(&ring);
+    let split = layers
         .filter(|_| continuity.is_none_or(|c| c < CONTINUITY))
         .filter(|&t| steps_in_front(&ring, w, t));
+    if let (None, Some(t)) = (split, layers)
+        && let Some(q) = two_sided(&ring, pixels, w, h, t)
+    {
+        let values = pixels
+            .iter()
+            .zip(q)
+            .filter_map(|(&i, q)| {
+                let z = 1.0 / q;
+                (z.is_finite() && z > 0.0).then_some((i as u32, z))
+            })
+            .collect();
+        return (Mode::TwoSided, values);
+    }
     let mode = if split.is_some() {
         Mode::FarSide
     } else {
@@ -640,6 +658,70 @@ fn fill_region(
     (mode, values)
 }
 
+/// The inverse depths of a region whose rim lies on two layers without a
+/// shadow between them ([`Mode::TwoSided`]): each pixel belongs to the layer
+/// whose rim reaches it first (breadth-first 4-neighbour steps through the
+/// region; the far layer on a tie), and takes that layer's own surface (the
+/// plane fitted to its ring, clamped to half / twice its range) plus a harmonic
+/// correction pinned on that layer's rim alone. `None` when a layer's ring has
+/// fewer than 3 pixels.
+fn two_sided(
+    ring: &[RingPixel],
+    pixels: &[usize],
+    w: usize,
+    h: usize,
+    split: f64,
+) -> Option<Vec<f64>> {
+    // Side 0: the far layer, 1: the near one; the far rim first, so that a
+    // pixel as far from both takes the far layer.
+    let sources = ring
+        .iter()
+        .filter(|p| p.rim && p.q < split)
+        .map(|p| (p.index, 0))
+        .chain(
+            ring.iter()
+                .filter(|p| p.rim && p.q >= split)
+                .map(|p| (p.index, 1)),
+        );
+    let side: Vec<u8> = reach(pixels, w, h, sources)
+        .into_iter()
+        .map(|r| r.1)
+        .collect();
+    let uv = |i: usize| ((i % w) as f64, (i / w) as f64);
+    let mut q = vec![f64::NAN; pixels.len()];
+    for s in [0u8, 1] {
+        let layer = |p: &RingPixel| (p.q >= split) == (s == 1);
+        let samples: Vec<(f64, f64, f64)> = ring
+            .iter()
+            .filter(|p| layer(p))
+            .map(|p| {
+                let (u, v) = uv(p.index);
+                (u, v, p.q)
+            })
+            .collect();
+        if samples.len() < 3 {
+            return None;
+        }
+        let (lo, hi) = samples.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+            (a.min(p.2), b.max(p.2))
+        });
+        let fit = surface(&samples, false)?;
+        let mut fixed = std::collections::HashMap::new();
+        for p in ring.iter().filter(|p| p.rim && layer(p)) {
+            let (u, v) = uv(p.index);
+            fixed.insert(p.index, p.q - fit(u, v));
+        }
+        let mine: Vec<usize> = (0..pixels.len()).filter(|&k| side[k] == s).collect();
+        let px: Vec<usize> = mine.iter().map(|&k| pixels[k]).collect();
+        let r = membrane(&px, w, h, &fixed);
+        for (&k, r) in mine.iter().zip(r) {
+            let (u, v) = uv(pixels[k]);
+            q[k] = (fit(u, v) + r).clamp(0.5 * lo, 2.0 * hi);
+        }
+    }
+    Some(q)
+}
+
 /// Pixels of a shadow region wider than its cast shadow can be: the sensor's
 /// emitter casts a shadow `shadow_scale (q_near - q_far)` pixels wide beside a
 /// depth step (`shadow_scale` = focal length x baseline, pixels x metres), so a
@@ -670,37 +752,14 @@ fn occluder_side(
     // Breadth-first 4-neighbour steps from the far rim into the region: a cast
     // shadow pixel has a far-rim pixel within `width` along its row, so a pixel
     // farther than that in steps cannot be one.
-    let [u0, v0, u1, v1] = bbox(pixels, w, h, 1);
-    let bw = u1 - u0 + 1;
-    let inside_box = |j: usize| {
-        let (u, v) = (j % w, j / w);
-        (u0..=u1).contains(&u) && (v0..=v1).contains(&v)
-    };
-    let at = |j: usize| (j / w - v0) * bw + (j % w - u0);
-    let mut slot = vec![u32::MAX; bw * (v1 - v0 + 1)];
-    for (k, &i) in pixels.iter().enumerate() {
-        slot[at(i)] = k as u32;
-    }
-    let mut dist = vec![u32::MAX; pixels.len()];
-    // Far-rim pixels first (step 0), then the region pixels as they are reached.
-    let mut queue: std::collections::VecDeque<(usize, u32)> = ring
+    let far_rim = ring
         .iter()
         .filter(|p| p.rim && p.q < split)
-        .map(|p| (p.index, 0))
+        .map(|p| (p.index, 0));
+    let side: Vec<bool> = reach(pixels, w, h, far_rim)
+        .iter()
+        .map(|&(d, _)| f64::from(d) > width)
         .collect();
-    while let Some((i, d)) = queue.pop_front() {
-        for j in neighbours4(i, w, h).into_iter().flatten() {
-            if !inside_box(j) {
-                continue;
-            }
-            let s = slot[at(j)];
-            if s != u32::MAX && dist[s as usize] == u32::MAX {
-                dist[s as usize] = d + 1;
-                queue.push_back((j, d + 1));
-            }
-        }
-    }
-    let side: Vec<bool> = dist.iter().map(|&d| f64::from(d) > width).collect();
     if !side.iter().any(|&b| b) {
         return None;
     }
@@ -717,6 +776,48 @@ fn occluder_side(
     });
     let fit = surface(&near, false)?;
     Some((side, Box::new(fit), 0.5 * lo, 2.0 * hi))
+}
+
+/// Breadth-first 4-neighbour steps through the region `pixels` from the
+/// `sources` (pixel index outside the region, label), queued in the order
+/// given: per region pixel, the steps to the first source that reaches it and
+/// that source's label (`(u32::MAX, u8::MAX)`: not reached).
+fn reach(
+    pixels: &[usize],
+    w: usize,
+    h: usize,
+    sources: impl IntoIterator<Item = (usize, u8)>,
+) -> Vec<(u32, u8)> {
+    let mut out = vec![(u32::MAX, u8::MAX); pixels.len()];
+    if pixels.is_empty() {
+        return out;
+    }
+    let [u0, v0, u1, v1] = bbox(pixels, w, h, 1);
+    let bw = u1 - u0 + 1;
+    let inside_box = |j: usize| {
+        let (u, v) = (j % w, j / w);
+        (u0..=u1).contains(&u) && (v0..=v1).contains(&v)
+    };
+    let at = |j: usize| (j / w - v0) * bw + (j % w - u0);
+    let mut slot = vec![u32::MAX; bw * (v1 - v0 + 1)];
+    for (k, &i) in pixels.iter().enumerate() {
+        slot[at(i)] = k as u32;
+    }
+    let mut queue: std::collections::VecDeque<(usize, u32, u8)> =
+        sources.into_iter().map(|(i, l)| (i, 0, l)).collect();
+    while let Some((i, d, l)) = queue.pop_front() {
+        for j in neighbours4(i, w, h).into_iter().flatten() {
+            if !inside_box(j) {
+                continue;
+            }
+            let k = slot[at(j)];
+            if k != u32::MAX && out[k as usize].0 == u32::MAX {
+                out[k as usize] = (d + 1, l);
+                queue.push_back((j, d + 1, l));
+            }
+        }
+    }
+    out
 }
 
 /// Pixels of slack on the cast shadow's width (Kinect edges fatten by a few).
@@ -895,15 +996,22 @@ mod tests {
             let u = i as usize % w;
             assert!((z - wall(u)).abs() < 2e-3, "pixel {i}: {z} vs {}", wall(u));
         }
-        // A continuous surface says otherwise: the membrane mixes both sides.
+        // A continuous surface says it is no shadow: both layers continue, each
+        // to the pixels nearer its own rim (the wall's rim: column 32 and rows
+        // 9 and 30; the occluder's: column 40), the wall on a tie.
         let r = Region {
             continuity: Some(0.9),
             ..r
         };
         let f = fill(&depth, w as u32, h as u32, &[r]);
-        assert_eq!(f.regions[0].mode, Mode::Membrane);
-        let (i, z) = f.values[f.values.len() / 2];
-        assert!(z < wall(i as usize % w) - 0.1, "{z}");
+        assert_eq!(f.regions[0].mode, Mode::TwoSided);
+        assert_eq!(f.values.len(), 7 * 20);
+        for &(i, z) in &f.values {
+            let (u, v) = (i as usize % w, i as usize / w);
+            let to_wall = (u - 32).min(v - 9).min(30 - v);
+            let want = if 40 - u < to_wall { 1.5 } else { wall(u) };
+            assert!((z - want).abs() < 2e-3, "({u}, {v}): {z} vs {want}");
+        }
     }
 
     #[test]
