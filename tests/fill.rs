@@ -851,11 +851,12 @@ fn an_exr_emitter_attribute_gives_the_fill_its_shadow_geometry() {
         }
         // The acquisition cues take the same emitter (io::depth::emitter): along
         // y, the direction a vertical emitter's shadows run, the wall continues
-        // across the band, so it is no shadow of that emitter: a dropout.
+        // across the band, so it is no shadow of that emitter: its rim's two
+        // layers each continue to the pixels nearer their own rim (two_sided).
         let mode = &report["views"][0]["fill"]["regions"][0]["mode"];
         assert_eq!(
             mode,
-            if name == "y" { "membrane" } else { "far_side" },
+            if name == "y" { "two_sided" } else { "far_side" },
             "{name}"
         );
         fills.push(depths(&bytes));
