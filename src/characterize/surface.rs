@@ -627,10 +627,11 @@ impl Surface {
         }
     }
 
-    /// The first `k` of the points within `radius` of `p` (inclusive), nearest
-    /// first, the lower index first among equally near ones, into `out`
-    /// (cleared first): the same as [`Surface::nearest`] with `k` and then the
-    /// ones within `radius`, from one radius query.
+    /// The first `k` of the points within `radius` of `p` (inclusive) in the
+    /// order of [`Surface::nearest`] (nearest first, the lower index first among
+    /// equally near ones), into `out` (cleared first), **in no particular
+    /// order**: the same set as [`Surface::nearest`] with `k` and then the ones
+    /// within `radius`, from one radius query and no sort.
     ///
     /// ```
     /// use lacuna::characterize::Surface;
@@ -638,7 +639,9 @@ impl Surface {
     /// let s = Surface::new(pts);
     /// let mut out = Vec::new();
     /// s.nearest_within_into([4.0, 0.0, 0.0], 2, 1.5, &mut out);
-    /// assert_eq!(out.iter().map(|n| n.index).collect::<Vec<_>>(), vec![4, 3]);
+    /// let mut found: Vec<usize> = out.iter().map(|n| n.index).collect();
+    /// found.sort();
+    /// assert_eq!(found, vec![3, 4]); // 5 is as near as 3: the lower index
     /// ```
     pub fn nearest_within_into(&self, p: P3, k: usize, radius: f64, out: &mut Vec<Neighbour>) {
         out.clear();
@@ -651,7 +654,10 @@ impl Surface {
                 distance_sq: dist_sq(&self.points[index], &p),
             })
         });
-        first_k(out, k);
+        if out.len() > k {
+            out.select_nth_unstable_by(k - 1, by_distance);
+            out.truncate(k);
+        }
     }
 
     /// The `k` nearest points to `p`, nearest first; among points at the same
@@ -894,10 +900,15 @@ impl Domain {
                 .into_iter()
                 .next(),
             DomainIndex::Pixels(map) => {
-                let r = radius.ceil().min(1e6) as i64 + 1;
-                let (cu, cv) = (p[0].round() as i64, p[1].round() as i64);
+                // Only the pixels of the box around the disc (a hair wider, for
+                // rounding): every point within `radius` is in it, and any point
+                // of the box nearer than one within `radius` is within it too,
+                // so the answer is that of all points.
+                let r = radius.min(1e6) * (1.0 + 1e-9) + 1e-9;
+                let lo = |x: f64| (x - r).floor() as i64;
+                let hi = |x: f64| (x + r).ceil() as i64;
                 let mut best: Option<Neighbour> = None;
-                map.each_in(cu - r, cu + r, cv - r, cv + r, |i| {
+                map.each_in(lo(p[0]), hi(p[0]), lo(p[1]), hi(p[1]), |i| {
                     let n = Neighbour {
                         index: i,
                         distance_sq: dist_sq(&self.points[i], &p),
@@ -995,7 +1006,7 @@ mod tests {
         assert!(matches!(grid.index, DomainIndex::Pixels(_)));
         for i in 0..2000 {
             let q = [(i % 97) as f64 * 0.43 - 1.0, (i / 97) as f64 * 1.5 - 1.0];
-            for r in [0.5, 0.75, 2.0] {
+            for r in [0.3, 0.5, 0.75, 1.0, 1.5, 2.0] {
                 assert_eq!(
                     grid.nearest_within(q, r),
                     tree.nearest_within(q, r),
