@@ -274,17 +274,40 @@ pub enum Layout {
 /// (`v3f`, camera coordinates, metres): the depth's part's own, else the file's.
 pub const EMITTER_ATTRIBUTE: &str = "emitter";
 
+/// The emitter's position relative to the depth camera (camera coordinates,
+/// metres): the one lookup that the acquisition cues and the fill's shadow
+/// geometry share. By precedence: `explicit` (`--baseline`), else the one the
+/// file records (`source`'s EXR `emitter` attribute), else the `sensor`
+/// preset's ([`Sensor::baseline`]); `None` when none knows.
+///
+/// ```
+/// use lacuna::io::depth::{emitter, Sensor};
+/// let preset = Some(Sensor::SevenScenes);
+/// assert_eq!(emitter(None, None, preset), Some([0.075, 0.0, 0.0]));
+/// assert_eq!(emitter(Some([-0.05, 0.0, 0.0]), None, preset), Some([-0.05, 0.0, 0.0]));
+/// assert_eq!(emitter(None, None, None), None);
+/// ```
+pub fn emitter(
+    explicit: Option<[f64; 3]>,
+    source: Option<&DepthSource>,
+    sensor: Option<Sensor>,
+) -> Option<[f64; 3]> {
+    let recorded = source.and_then(|s| match &s.layout {
+        Layout::Exr { emitter, .. } => *emitter,
+        _ => None,
+    });
+    explicit
+        .or(recorded)
+        .or_else(|| sensor.and_then(Sensor::baseline))
+}
+
 impl DepthSource {
     /// The emitter's position relative to the camera (camera coordinates,
-    /// metres): the one the file records (an EXR `emitter` attribute), else the
-    /// `--sensor` preset's ([`Sensor::baseline`]); `None` when neither knows.
+    /// metres) with no `--baseline` given: the one the file records (an EXR
+    /// `emitter` attribute), else its decoding's `--sensor` preset's
+    /// ([`emitter`]); `None` when neither knows.
     pub fn emitter(&self) -> Option<[f64; 3]> {
-        match &self.layout {
-            Layout::Exr {
-                emitter: Some(e), ..
-            } => Some(*e),
-            _ => self.decoding.sensor.and_then(Sensor::baseline),
-        }
+        emitter(None, Some(self), self.decoding.sensor)
     }
 }
 
@@ -297,6 +320,8 @@ pub struct DepthSource {
     pub layout: Layout,
     /// How they were turned into metres.
     pub decoding: DepthDecoding,
+    /// What the metres measure (planar depth or distance along the ray).
+    pub kind: DepthKind,
 }
 
 /// How raw values become metres ([`DepthDecoding::new`] resolves the presets).
@@ -405,6 +430,15 @@ impl DepthDecoding {
 }
 
 impl DepthSource {
+    /// The point of pixel `(u, v)` at `metres` (of this image's [`DepthKind`]),
+    /// as the reader unprojects it.
+    pub fn unproject(&self, k: &Intrinsics, u: f64, v: f64, metres: f64) -> crate::view::P3 {
+        match self.kind {
+            DepthKind::Planar => k.unproject_planar(u, v, metres),
+            DepthKind::Radial => k.unproject_radial(u, v, metres),
+        }
+    }
+
     /// The raw samples with `values` (`(pixel index, metres)`) written in, and
     /// how many were written; every
     /// other sample is the one read, bit for bit. A value no raw sample can hold
@@ -526,16 +560,15 @@ pub fn to_view(
     let (w, h) = (image.width as usize, image.height as usize);
     let mut b = ViewBuilder::new_grid(kind, [0.0; 3], image.width, image.height);
     b.intrinsics(k);
-    let depth: Vec<Option<f64>> = (0..w * h)
-        .map(|i| decoding.metres(image.samples.get(i)))
-        .collect();
-    b.reserve(depth.iter().filter(|d| d.is_some()).count());
+    let depth = metres_of(&decoding, &image.samples);
+    b.reserve(depth.iter().filter(|d| !d.is_nan()).count());
     for v in 0..h {
         for u in 0..w {
-            let Some(d) = depth[v * w + u] else {
+            let d = depth[v * w + u];
+            if d.is_nan() {
                 b.count_invalid();
                 continue;
-            };
+            }
             let (uf, vf) = (u as f64, v as f64);
             let p = match params.depth {
                 DepthKind::Planar => k.unproject_planar(uf, vf, d),
@@ -548,11 +581,26 @@ pub fn to_view(
         image,
         layout,
         decoding,
+        kind: params.depth,
     }));
     b.finish().map_err(|source| ReadError::View {
         path: name.to_string(),
         source,
     })
+}
+
+/// [`DepthDecoding::metres`] of every sample, NaN where the pixel is invalid
+/// (`metres` never gives NaN). A large 16-bit image decodes each of the 65,536
+/// raw values once and looks its samples up: the same values, bit for bit.
+fn metres_of(decoding: &DepthDecoding, samples: &Samples) -> Vec<f64> {
+    let one = |raw: f64| decoding.metres(raw).unwrap_or(f64::NAN);
+    match samples {
+        Samples::U16(s) if s.len() > 1 << 17 => {
+            let table: Vec<f64> = (0..=u16::MAX).map(|r| one(f64::from(r))).collect();
+            s.iter().map(|&r| table[usize::from(r)]).collect()
+        }
+        _ => (0..samples.len()).map(|i| one(samples.get(i))).collect(),
+    }
 }
 
 /// Largest number of pixel bytes believed for `file_len` compressed bytes:
