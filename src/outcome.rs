@@ -283,6 +283,11 @@ pub struct ViewOutcome {
     pub fill: Option<FillOutcome>,
     /// What `--fill-mesh` adds to the annotated PLY (`None`: not asked for).
     pub mesh_fill: Option<MeshFill>,
+    /// The emitter's position relative to the camera (camera coordinates,
+    /// metres) that the acquisition cues used and the fill uses: `--baseline`,
+    /// else the file's `emitter` attribute, else the `--sensor` preset's
+    /// (`io::depth::emitter`); `None` when none knows.
+    pub emitter: Option<[f64; 3]>,
 }
 
 /// What `--fill-mesh` adds to one view.
@@ -302,6 +307,9 @@ pub struct MeshFill {
     /// Artifact holes left open (loops crossing in the domain, points that do
     /// not project, a constraint edge split).
     pub skipped: Vec<u32>,
+    /// Artifact holes left open because the depth fill withholds them: gaps
+    /// that show the background ([`FillMode::SeeThrough`]; depth images only).
+    pub see_through: Vec<u32>,
 }
 
 /// One closed hole.
@@ -313,4 +321,8 @@ pub struct MeshHoleFill {
     pub points: usize,
     /// New faces.
     pub faces: usize,
+    /// The depth fill's mode for the hole, whose depths the new points at
+    /// its pixels take (depth images only; absent otherwise: faired).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mode: Option<FillMode>,
 }
