@@ -433,10 +433,7 @@ impl DepthSource {
     /// The point of pixel `(u, v)` at `metres` (of this image's [`DepthKind`]),
     /// as the reader unprojects it.
     pub fn unproject(&self, k: &Intrinsics, u: f64, v: f64, metres: f64) -> crate::view::P3 {
-        match self.kind {
-            DepthKind::Planar => k.unproject_planar(u, v, metres),
-            DepthKind::Radial => k.unproject_radial(u, v, metres),
-        }
+        self.kind.unproject(k, u, v, metres)
     }
 
     /// The raw samples with `values` (`(pixel index, metres)`) written in, and
@@ -570,10 +567,7 @@ pub fn to_view(
                 continue;
             }
             let (uf, vf) = (u as f64, v as f64);
-            let p = match params.depth {
-                DepthKind::Planar => k.unproject_planar(uf, vf, d),
-                DepthKind::Radial => k.unproject_radial(uf, vf, d),
-            };
+            let p = params.depth.unproject(&k, uf, vf, d);
             b.push_pixel(p, u as u32, v as u32);
         }
     }

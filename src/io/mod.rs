@@ -67,6 +67,16 @@ pub enum DepthKind {
     Radial,
 }
 
+impl DepthKind {
+    /// The point of pixel `(u, v)` at `metres` of this convention.
+    pub fn unproject(self, k: &crate::view::Intrinsics, u: f64, v: f64, metres: f64) -> P3 {
+        match self {
+            DepthKind::Planar => k.unproject_planar(u, v, metres),
+            DepthKind::Radial => k.unproject_radial(u, v, metres),
+        }
+    }
+}
+
 /// Which LAS/LAZ returns are read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
